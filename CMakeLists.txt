@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.16)
+project(AdaptivePreintegratedVolume VERSION 0.1 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# APV_CORE_ONLY builds only the VTK-free core and its GoogleTest/benchmarks;
+# useful on machines without ParaView and for fast iteration on the numerics.
+option(APV_CORE_ONLY "Build only the VTK-free numerical core and its tests" OFF)
+option(APV_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as errors" ON)
+option(APV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# Warnings for the project's own targets only (not for VTK's headers, which
+# come in as SYSTEM includes through their imported targets).
+add_library(apv_warnings INTERFACE)
+target_compile_options(apv_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  $<$<BOOL:${APV_WARNINGS_AS_ERRORS}>:-Werror>)
+if(APV_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(CTest)
+enable_testing()
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+
+add_subdirectory(Rendering/Core)
+add_subdirectory(Testing/Unit)
+add_subdirectory(Testing/Bench)
+
+if(APV_CORE_ONLY)
+  return()
+endif()
+
+find_package(ParaView 5.11 REQUIRED)
+find_package(MPI REQUIRED COMPONENTS C CXX)
+find_package(OpenEXR REQUIRED)
+
+# The plugin builds the two VTK modules (Rendering/, Filters/) through its
+# MODULE_FILES. paraview_plugin_build adds the folder of the scanned
+# paraview.plugin as a subdirectory, hence Plugin/paraview.plugin (a link to
+# the top-level file) is what is scanned.
+include(GNUInstallDirs)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")
+paraview_plugin_scan(
+  PLUGIN_FILES "${PROJECT_SOURCE_DIR}/Plugin/paraview.plugin"
+  PROVIDES_PLUGINS apv_plugins
+  ENABLE_BY_DEFAULT ON
+  HIDE_PLUGINS_FROM_CACHE ON)
+paraview_plugin_build(
+  RUNTIME_DESTINATION "${CMAKE_INSTALL_BINDIR}"
+  LIBRARY_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+  LIBRARY_SUBDIRECTORY "paraview-plugins"
+  PLUGINS ${apv_plugins})
+
+add_subdirectory(Rendering/Apps)
+add_subdirectory(Testing/Render)
+add_subdirectory(Testing/Python)

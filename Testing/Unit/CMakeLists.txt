@@ -1,0 +1,20 @@
+# GoogleTest of the VTK-free core (label: unit).
+include(GoogleTest)
+add_executable(apvCoreTests
+  TestRayCellCubic.cxx
+  TestExtremalPoints.cxx
+  TestPatchSampler.cxx
+  TestDepthQuantizer.cxx
+  TestPreintegrationTable.cxx
+  TestCompositor.cxx
+  TestPatchGrid.cxx
+)
+target_link_libraries(apvCoreTests PRIVATE apv_rendering_core GTest::gtest_main apv_warnings)
+gtest_discover_tests(apvCoreTests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Habits checked by the suite.
+add_test(NAME Style.CoreHasNoVTKInclude
+  COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/check-core-includes.sh" "${PROJECT_SOURCE_DIR}")
+add_test(NAME Style.ClangFormat
+  COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/check-format.sh" "${PROJECT_SOURCE_DIR}")
+set_tests_properties(Style.CoreHasNoVTKInclude Style.ClangFormat PROPERTIES LABELS unit TIMEOUT 120)
