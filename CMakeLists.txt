@@ -17,8 +17,13 @@ option(APV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 # Warnings for the project's own targets only (not for VTK's headers, which
 # come in as SYSTEM includes through their imported targets).
 add_library(apv_warnings INTERFACE)
-target_compile_options(apv_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+target_compile_options(apv_warnings INTERFACE -Wall -Wextra -Wshadow
   $<$<BOOL:${APV_WARNINGS_AS_ERRORS}>:-Werror>)
+# The core is plain C++ and also pedantic-clean; VTK's macros are not
+# (vtkTypeMacro leaves an extra ';'), so the VTK classes do without it.
+add_library(apv_core_warnings INTERFACE)
+target_link_libraries(apv_core_warnings INTERFACE apv_warnings)
+target_compile_options(apv_core_warnings INTERFACE -Wpedantic)
 if(APV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
@@ -46,6 +51,8 @@ find_package(OpenEXR REQUIRED)
 # paraview.plugin as a subdirectory, hence Plugin/paraview.plugin (a link to
 # the top-level file) is what is scanned.
 include(GNUInstallDirs)
+# A ParaView plugin must be a shared library (and so are its modules).
+set(BUILD_SHARED_LIBS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_BINDIR}")
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}")

@@ -11,4 +11,4 @@ add_library(apv_rendering_core STATIC
 target_include_directories(apv_rendering_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 set_target_properties(apv_rendering_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(apv_rendering_core PUBLIC Threads::Threads PRIVATE apv_warnings)
+target_link_libraries(apv_rendering_core PUBLIC Threads::Threads PRIVATE apv_core_warnings)

@@ -5,4 +5,4 @@ add_executable(apvCoreBench
   BenchPreintegration.cxx
   BenchSampler.cxx
 )
-target_link_libraries(apvCoreBench PRIVATE apv_rendering_core benchmark::benchmark_main apv_warnings)
+target_link_libraries(apvCoreBench PRIVATE apv_rendering_core benchmark::benchmark_main apv_core_warnings)

@@ -9,7 +9,7 @@ add_executable(apvCoreTests
   TestCompositor.cxx
   TestPatchGrid.cxx
 )
-target_link_libraries(apvCoreTests PRIVATE apv_rendering_core GTest::gtest_main apv_warnings)
+target_link_libraries(apvCoreTests PRIVATE apv_rendering_core GTest::gtest_main apv_core_warnings)
 gtest_discover_tests(apvCoreTests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # Habits checked by the suite.

@@ -1,0 +1,215 @@
+#include "Scenes.h"
+
+#include "vtkMarschnerLobbSource.h"
+
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkDataArray.h"
+#include "vtkDataSetReader.h"
+#include "vtkImageData.h"
+#include "vtkImageReader2.h"
+#include "vtkNew.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkRenderer.h"
+#include "vtkStructuredPoints.h"
+#include "vtkVolumeProperty.h"
+
+#include <fstream>
+#include <stdexcept>
+
+namespace apvScenes
+{
+namespace
+{
+void RequireFile(const std::string& path, const char* what)
+{
+  std::ifstream f(path, std::ios::binary);
+  if (!f)
+  {
+    throw std::runtime_error(std::string("cannot read the ") + what + " file '" + path + "'");
+  }
+}
+
+vtkSmartPointer<vtkImageData> ReadRaw(
+  const std::string& path, int scalarType, const int dims[3], const double spacing[3])
+{
+  RequireFile(path, "raw volume");
+  vtkNew<vtkImageReader2> reader;
+  reader->SetFileName(path.c_str());
+  reader->SetFileDimensionality(3);
+  reader->SetDataScalarType(scalarType);
+  reader->SetDataByteOrderToLittleEndian();
+  reader->SetNumberOfScalarComponents(1);
+  reader->SetDataExtent(0, dims[0] - 1, 0, dims[1] - 1, 0, dims[2] - 1);
+  reader->SetDataSpacing(spacing[0], spacing[1], spacing[2]);
+  reader->SetHeaderSize(0);
+  reader->Update();
+  vtkSmartPointer<vtkImageData> image = reader->GetOutput();
+  if (!image || !image->GetPointData()->GetScalars() ||
+    image->GetNumberOfPoints() != static_cast<vtkIdType>(dims[0]) * dims[1] * dims[2])
+  {
+    throw std::runtime_error("could not read '" + path + "' as a raw volume");
+  }
+  image->GetPointData()->GetScalars()->SetName("values");
+  return image;
+}
+
+vtkSmartPointer<vtkVolumeProperty> MakeProperty(
+  vtkColorTransferFunction* color, vtkPiecewiseFunction* opacity, double unitDistance)
+{
+  auto property = vtkSmartPointer<vtkVolumeProperty>::New();
+  property->SetColor(color);
+  property->SetScalarOpacity(opacity);
+  property->SetScalarOpacityUnitDistance(unitDistance);
+  property->SetInterpolationTypeToLinear();
+  property->ShadeOff();
+  return property;
+}
+}
+
+//------------------------------------------------------------------------------
+Scene MakeCraniumScene(const std::string& rawFile)
+{
+  const int dims[3] = { 256, 256, 108 };
+  const double spacing[3] = { 0.9570312, 0.9570312, 1.5 };
+  Scene scene;
+  scene.Name = "cranium";
+  scene.Image = ReadRaw(rawFile, VTK_SHORT, dims, spacing);
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(-1024, 0.0, 0.0, 0.0);
+  color->AddRGBPoint(-600, 0.55, 0.25, 0.15);
+  color->AddRGBPoint(-100, 0.88, 0.60, 0.50);
+  color->AddRGBPoint(200, 1.0, 0.94, 0.85);
+  color->AddRGBPoint(1500, 1.0, 1.0, 0.95);
+  color->AddRGBPoint(3033, 1.0, 1.0, 1.0);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  opacity->AddPoint(-1024, 0.0);
+  opacity->AddPoint(-700, 0.0);
+  opacity->AddPoint(-400, 0.02);
+  opacity->AddPoint(100, 0.02);
+  opacity->AddPoint(250, 0.35);
+  opacity->AddPoint(1200, 0.85);
+  opacity->AddPoint(3033, 0.9);
+  scene.Property = MakeProperty(color, opacity, 2.0);
+  scene.Elevation = -80.0;
+  scene.Azimuth = 30.0;
+  scene.Zoom = 1.3;
+  return scene;
+}
+
+//------------------------------------------------------------------------------
+Scene MakeIronProteinScene(const std::string& vtkFile)
+{
+  RequireFile(vtkFile, "iron protein");
+  vtkNew<vtkDataSetReader> reader;
+  reader->SetFileName(vtkFile.c_str());
+  reader->Update();
+  vtkImageData* image = vtkImageData::SafeDownCast(reader->GetOutput());
+  if (!image || !image->GetPointData()->GetScalars())
+  {
+    throw std::runtime_error("'" + vtkFile + "' holds no image data with scalars");
+  }
+  Scene scene;
+  scene.Name = "ironprot";
+  scene.Image = vtkSmartPointer<vtkImageData>::New();
+  scene.Image->ShallowCopy(image);
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(0, 0.0, 0.0, 0.0);
+  color->AddRGBPoint(64, 1.0, 0.0, 0.0);
+  color->AddRGBPoint(128, 0.0, 0.0, 1.0);
+  color->AddRGBPoint(192, 0.0, 1.0, 0.0);
+  color->AddRGBPoint(255, 0.0, 0.2, 0.0);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  opacity->AddPoint(20, 0.0);
+  opacity->AddPoint(255, 0.2);
+  scene.Property = MakeProperty(color, opacity, 1.0);
+  scene.Azimuth = 20.0;
+  scene.Elevation = 15.0;
+  return scene;
+}
+
+//------------------------------------------------------------------------------
+Scene MakeMarschnerLobbScene(int points)
+{
+  vtkNew<vtkMarschnerLobbSource> source;
+  source->SetDimensions(points, points, points);
+  source->Update();
+  Scene scene;
+  scene.Name = "ml";
+  scene.Image = vtkSmartPointer<vtkImageData>::New();
+  scene.Image->ShallowCopy(source->GetOutput());
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(0.0, 0.1, 0.2, 0.9);
+  color->AddRGBPoint(0.5, 0.9, 0.9, 0.9);
+  color->AddRGBPoint(1.0, 0.9, 0.3, 0.1);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  opacity->AddPoint(0.0, 0.0);
+  opacity->AddPoint(0.45, 0.0);
+  opacity->AddPoint(0.55, 0.6);
+  opacity->AddPoint(0.7, 0.1);
+  opacity->AddPoint(1.0, 0.3);
+  scene.Property = MakeProperty(color, opacity, 0.05);
+  scene.Azimuth = 30.0;
+  scene.Elevation = 25.0;
+  return scene;
+}
+
+//------------------------------------------------------------------------------
+Scene MakeRawFloatScene(const std::string& rawFile, int nx, int ny, int nz)
+{
+  const int dims[3] = { nx, ny, nz };
+  const double spacing[3] = { 1.0, 1.0, 1.0 };
+  Scene scene;
+  scene.Name = "raw";
+  scene.Image = ReadRaw(rawFile, VTK_FLOAT, dims, spacing);
+  double range[2];
+  scene.Image->GetPointData()->GetScalars()->GetFiniteRange(range, 0);
+  const double lo = range[0];
+  const double w = range[1] > range[0] ? range[1] - range[0] : 1.0;
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(lo, 0.23, 0.30, 0.75);
+  color->AddRGBPoint(lo + 0.5 * w, 0.87, 0.87, 0.87);
+  color->AddRGBPoint(lo + w, 0.71, 0.02, 0.15);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  opacity->AddPoint(lo, 0.0);
+  opacity->AddPoint(lo + 0.3 * w, 0.0);
+  opacity->AddPoint(lo + 0.6 * w, 0.15);
+  opacity->AddPoint(lo + w, 0.6);
+  scene.Property = MakeProperty(color, opacity, 2.0);
+  scene.Azimuth = 30.0;
+  scene.Elevation = 20.0;
+  return scene;
+}
+
+//------------------------------------------------------------------------------
+Scene MakeScene(const std::string& name, const std::string& file, int size)
+{
+  if (name == "cranium")
+  {
+    return MakeCraniumScene(file);
+  }
+  if (name == "ironprot")
+  {
+    return MakeIronProteinScene(file);
+  }
+  if (name == "ml")
+  {
+    return MakeMarschnerLobbScene(size);
+  }
+  throw std::runtime_error("unknown scene '" + name + "' (known: cranium, ironprot, ml)");
+}
+
+//------------------------------------------------------------------------------
+void PlaceCamera(const Scene& scene, vtkRenderer* renderer)
+{
+  renderer->ResetCamera(scene.Image->GetBounds());
+  vtkCamera* camera = renderer->GetActiveCamera();
+  camera->Azimuth(scene.Azimuth);
+  camera->Elevation(scene.Elevation);
+  camera->OrthogonalizeViewUp();
+  camera->Zoom(scene.Zoom);
+  renderer->ResetCameraClippingRange(scene.Image->GetBounds());
+}
+
+} // namespace apvScenes

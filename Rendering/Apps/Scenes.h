@@ -1,0 +1,54 @@
+/**
+ * @file Scenes.h
+ * @brief The scenes that the command-line renderer, the regression tests and
+ * the benchmarks share: a volume, its transfer functions and a camera.
+ */
+#ifndef apv_Scenes_h
+#define apv_Scenes_h
+
+#include "vtkImageData.h" // For Scene::Image
+#include "vtkSmartPointer.h"
+#include "vtkVolumeProperty.h" // For Scene::Property
+
+#include <string>
+
+class vtkRenderer;
+
+namespace apvScenes
+{
+
+struct Scene
+{
+  std::string Name;
+  vtkSmartPointer<vtkImageData> Image;
+  vtkSmartPointer<vtkVolumeProperty> Property;
+  double Azimuth = 0.0;   ///< camera azimuth from the default view (degrees)
+  double Elevation = 0.0; ///< camera elevation (degrees)
+  double Zoom = 1.0;
+};
+
+/// The CT of a skull (InVesalius example, raw little-endian int16,
+/// 256 x 256 x 108, spacing 0.957 0.957 1.5 mm) with skin and bone.
+Scene MakeCraniumScene(const std::string& rawFile);
+
+/// The iron protein electron density (VTK's ironProt.vtk, 68^3 uchar).
+Scene MakeIronProteinScene(const std::string& vtkFile);
+
+/// The Marschner-Lobb signal on `points`^3 grid points in [-1, 1]^3.
+Scene MakeMarschnerLobbScene(int points);
+
+/// A float32 raw volume (x fastest), as the decoded Open SciVis files are,
+/// with a transfer function spread over its value range.
+Scene MakeRawFloatScene(const std::string& rawFile, int nx, int ny, int nz);
+
+/// Looks up a scene by name: "cranium", "ironprot", "ml" (file arguments
+/// as above); throws std::runtime_error with the reason on failure.
+Scene MakeScene(const std::string& name, const std::string& file, int size = 41);
+
+/// Resets the renderer's camera to look at the scene's volume from the
+/// scene's azimuth/elevation/zoom.
+void PlaceCamera(const Scene& scene, vtkRenderer* renderer);
+
+} // namespace apvScenes
+
+#endif

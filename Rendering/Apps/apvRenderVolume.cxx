@@ -1,0 +1,223 @@
+// Command-line renderer: renders one scene with the adaptive preintegrated
+// mapper (or, for comparison, with vtkFixedPointVolumeRayCastMapper) and
+// writes a PNG and, for our mapper, an OpenEXR file with its extra channels.
+//
+//   apvRenderVolume --scene cranium --file matrix.dat --output out/cranium
+//                   [--size 800x800] [--mapper apv|fixedpoint]
+//                   [--sampling adaptive|uniform] [--sample-distance D]
+//                   [--threads N] [--repeat N] [--points N (ml)]
+#include "Scenes.h"
+#include "vtkAdaptivePreintegratedVolumeMapper.h"
+
+#include "vtkCamera.h"
+#include "vtkFixedPointVolumeRayCastMapper.h"
+#include "vtkImageData.h"
+#include "vtkNew.h"
+#include "vtkPNGWriter.h"
+#include "vtkRenderWindow.h"
+#include "vtkRenderer.h"
+#include "vtkSMPTools.h"
+#include "vtkTimerLog.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+#include "vtkWindowToImageFilter.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace
+{
+struct Options
+{
+  std::string Scene = "cranium";
+  std::string File;
+  std::string Output = "apv-render";
+  int Width = 800;
+  int Height = 800;
+  std::string Mapper = "apv";
+  std::string Sampling = "adaptive";
+  double SampleDistance = 0.0;
+  int Threads = 0;
+  int Repeat = 1;
+  int Points = 41;
+};
+
+[[noreturn]] void Usage(const std::string& problem)
+{
+  std::cerr
+    << "apvRenderVolume: " << problem << "\n"
+    << "usage: apvRenderVolume --scene cranium|ironprot|ml [--file PATH] [--output PREFIX]\n"
+       "         [--size WxH] [--mapper apv|fixedpoint] [--sampling adaptive|uniform]\n"
+       "         [--sample-distance D] [--threads N] [--repeat N] [--points N]\n";
+  std::exit(2);
+}
+
+Options Parse(int argc, char* argv[])
+{
+  Options o;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string
+    {
+      if (i + 1 >= argc)
+      {
+        Usage("missing value after " + a);
+      }
+      return argv[++i];
+    };
+    try
+    {
+      if (a == "--scene")
+        o.Scene = value();
+      else if (a == "--file")
+        o.File = value();
+      else if (a == "--output")
+        o.Output = value();
+      else if (a == "--size")
+      {
+        const std::string s = value();
+        if (std::sscanf(s.c_str(), "%dx%d", &o.Width, &o.Height) != 2 || o.Width <= 0 ||
+          o.Height <= 0)
+          Usage("--size takes WIDTHxHEIGHT, got '" + s + "'");
+      }
+      else if (a == "--mapper")
+        o.Mapper = value();
+      else if (a == "--sampling")
+        o.Sampling = value();
+      else if (a == "--sample-distance")
+        o.SampleDistance = std::stod(value());
+      else if (a == "--threads")
+        o.Threads = std::stoi(value());
+      else if (a == "--repeat")
+        o.Repeat = std::max(1, std::stoi(value()));
+      else if (a == "--points")
+        o.Points = std::stoi(value());
+      else
+        Usage("unknown option " + a);
+    }
+    catch (const std::logic_error&)
+    {
+      Usage("bad number after " + a);
+    }
+  }
+  if (o.Mapper != "apv" && o.Mapper != "fixedpoint")
+    Usage("--mapper is apv or fixedpoint, got '" + o.Mapper + "'");
+  if (o.Sampling != "adaptive" && o.Sampling != "uniform")
+    Usage("--sampling is adaptive or uniform, got '" + o.Sampling + "'");
+  return o;
+}
+}
+
+int main(int argc, char* argv[])
+{
+  const Options options = Parse(argc, argv);
+  try
+  {
+    apvScenes::Scene scene = apvScenes::MakeScene(options.Scene, options.File, options.Points);
+
+    vtkNew<vtkVolume> volume;
+    volume->SetProperty(scene.Property);
+    vtkNew<vtkAdaptivePreintegratedVolumeMapper> ours;
+    vtkNew<vtkFixedPointVolumeRayCastMapper> fixedPoint;
+    if (options.Mapper == "apv")
+    {
+      ours->SetInputData(scene.Image);
+      ours->SetSamplingMethod(options.Sampling == "adaptive"
+          ? vtkAdaptivePreintegratedVolumeMapper::ADAPTIVE_SAMPLING
+          : vtkAdaptivePreintegratedVolumeMapper::UNIFORM_SAMPLING);
+      ours->SetSampleDistance(options.SampleDistance);
+      ours->SetNumberOfThreads(options.Threads);
+      volume->SetMapper(ours);
+    }
+    else
+    {
+      fixedPoint->SetInputData(scene.Image);
+      double spacing[3];
+      scene.Image->GetSpacing(spacing);
+      const double step = options.SampleDistance > 0.0
+        ? options.SampleDistance
+        : 0.5 * std::min(spacing[0], std::min(spacing[1], spacing[2]));
+      fixedPoint->SetAutoAdjustSampleDistances(0);
+      fixedPoint->SetSampleDistance(step);
+      fixedPoint->SetInteractiveSampleDistance(step);
+      fixedPoint->SetImageSampleDistance(1.0);
+      if (options.Threads > 0)
+      {
+        fixedPoint->SetNumberOfThreads(options.Threads);
+      }
+      volume->SetMapper(fixedPoint);
+    }
+
+    vtkNew<vtkRenderer> renderer;
+    renderer->SetBackground(0.0, 0.0, 0.0);
+    renderer->AddVolume(volume);
+    vtkNew<vtkRenderWindow> window;
+    window->SetSize(options.Width, options.Height);
+    window->SetMultiSamples(0);
+    window->AddRenderer(renderer);
+    window->SetAlphaBitPlanes(1);
+    apvScenes::PlaceCamera(scene, renderer);
+
+    std::vector<double> seconds;
+    for (int r = 0; r < options.Repeat; ++r)
+    {
+      // Move the camera a hair each time so every frame is a real render.
+      renderer->GetActiveCamera()->Azimuth(r == 0 ? 0.0 : 1e-3);
+      vtkNew<vtkTimerLog> timer;
+      timer->StartTimer();
+      window->Render();
+      timer->StopTimer();
+      // Whole frames for both mappers: casting, compositing and drawing.
+      seconds.push_back(timer->GetElapsedTime());
+    }
+    std::vector<double> sorted = seconds;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+
+    vtkNew<vtkWindowToImageFilter> grab;
+    grab->SetInput(window);
+    grab->SetInputBufferTypeToRGB();
+    grab->ReadFrontBufferOff();
+    grab->Update();
+    vtkNew<vtkPNGWriter> png;
+    const std::string pngFile = options.Output + ".png";
+    png->SetFileName(pngFile.c_str());
+    png->SetInputConnection(grab->GetOutputPort());
+    png->Write();
+    std::cout << "png: " << pngFile << "\n";
+    if (options.Mapper == "apv")
+    {
+      const std::string exrFile = options.Output + ".exr";
+      if (!ours->WriteOpenEXR(exrFile.c_str()))
+      {
+        return 1;
+      }
+      std::cout << "exr: " << exrFile << "\n";
+      std::cout << "samples: " << ours->GetLastNumberOfSamples() << "\n";
+      std::cout << "cast-seconds-last: " << ours->GetLastRenderSeconds() << "\n";
+      std::cout << "table-build-seconds: " << ours->GetLastTableBuildSeconds() << "\n";
+    }
+    std::cout << "mapper: " << options.Mapper << "\n"
+              << "threads: "
+              << (options.Threads > 0 ? options.Threads
+                                      : static_cast<int>(std::thread::hardware_concurrency()))
+              << "\n"
+              << "image: " << options.Width << "x" << options.Height << "\n"
+              << "render-seconds-median: " << median << " (" << options.Repeat << " frames)\n"
+              << "render-seconds-first: " << seconds.front() << "\n";
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "apvRenderVolume: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

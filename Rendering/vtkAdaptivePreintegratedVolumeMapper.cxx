@@ -1,0 +1,659 @@
+#include "vtkAdaptivePreintegratedVolumeMapper.h"
+
+#include "OpenEXRImageWriter.h"
+#include "PatchGrid.h"
+#include "PreintegrationTable.h"
+#include "RayCaster.h"
+
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkDataArray.h"
+#include "vtkFloatArray.h"
+#include "vtkImageData.h"
+#include "vtkMatrix3x3.h"
+#include "vtkMatrix4x4.h"
+#include "vtkObjectFactory.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkRayCastImageDisplayHelper.h"
+#include "vtkRenderWindow.h"
+#include "vtkRenderer.h"
+#include "vtkSMPThreadLocal.h"
+#include "vtkSMPTools.h"
+#include "vtkSmartPointer.h"
+#include "vtkTimerLog.h"
+#include "vtkTypeUInt32Array.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <exception>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <type_traits>
+#include <vector>
+
+vtkStandardNewMacro(vtkAdaptivePreintegratedVolumeMapper);
+
+namespace
+{
+// Pixels per side of the image tiles handed to threads: small enough to
+// balance rays of very different cost, large enough to amortise scheduling.
+constexpr int TileSize = 16;
+
+using Matrix4 = std::array<double, 16>;
+
+Matrix4 ToArray(vtkMatrix4x4* m)
+{
+  Matrix4 a;
+  std::copy(m->GetData(), m->GetData() + 16, a.begin());
+  return a;
+}
+
+/// Applies a row-major homogeneous matrix to (x, y, z, 1) and divides by w.
+/// Returns false when w is not positive (a point behind the eye).
+bool Project(const Matrix4& m, double x, double y, double z, std::array<double, 3>& out)
+{
+  double r[4];
+  for (int i = 0; i < 4; ++i)
+  {
+    r[i] = m[4 * i] * x + m[4 * i + 1] * y + m[4 * i + 2] * z + m[4 * i + 3];
+  }
+  if (!(r[3] > 0.0))
+  {
+    return false;
+  }
+  out = { r[0] / r[3], r[1] / r[3], r[2] / r[3] };
+  return true;
+}
+}
+
+//------------------------------------------------------------------------------
+struct vtkAdaptivePreintegratedVolumeMapper::Internals
+{
+  vtkSmartPointer<vtkRayCastImageDisplayHelper> Display;
+
+  // Transfer functions as the core sees them, and what they were made from.
+  apv::TransferFunctionTable TransferFunction;
+  vtkMTimeType ColorTime = 0;
+  vtkMTimeType OpacityTime = 0;
+  double BuiltRange[2] = { 0.0, -1.0 };
+  double BuiltUnitDistance = -1.0;
+  int BuiltSize = -1;
+  bool BuiltGray = false;
+
+  apv::PreintegrationTable Table;
+
+  // Patches and their value ranges, recomputed when the data change.
+  std::unique_ptr<apv::PatchGrid> Patches;
+  vtkMTimeType PatchDataTime = 0;
+  vtkDataArray* PatchScalars = nullptr;
+  int PatchSizeUsed = -1;
+  bool VisibilityValid = false;
+
+  // The last image.
+  int Width = 0;
+  int Height = 0;
+  std::vector<float> RGBA;
+  std::vector<float> Depth;
+  std::vector<std::uint32_t> SampleCount;
+  std::vector<unsigned short> Display16;
+};
+
+//------------------------------------------------------------------------------
+vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
+  : SamplingMethod(ADAPTIVE_SAMPLING)
+  , SampleDistance(0.0)
+  , ToleranceDepth(4.0)
+  , ToleranceNumber(8)
+  , ToleranceRange(1.0 / 64.0)
+  , TransferFunctionSize(256)
+  , DepthSlices(64)
+  , QuantizationMode(IMPROVED_QUANTIZATION)
+  , PreintegrationMode(ACCURATE_PREINTEGRATION)
+  , PatchSize(32)
+  , EarlyTerminationOpacity(0.999)
+  , NumberOfThreads(0)
+  , LastNumberOfSamples(0)
+  , LastRenderSeconds(0.0)
+  , LastTableBuildSeconds(0.0)
+  , NumberOfTableBuilds(0)
+  , Impl(new Internals)
+{
+}
+
+//------------------------------------------------------------------------------
+vtkAdaptivePreintegratedVolumeMapper::~vtkAdaptivePreintegratedVolumeMapper() = default;
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
+{
+  if (this->Impl->Display)
+  {
+    this->Impl->Display->ReleaseGraphicsResources(window);
+  }
+}
+
+//------------------------------------------------------------------------------
+vtkSMPTools::Config vtkAdaptivePreintegratedVolumeMapper::ThreadingConfig() const
+{
+  // Debian's VTK defaults to the Sequential SMP backend. Unless the user
+  // chose a backend (VTK_SMP_BACKEND_IN_USE) or a thread count, render with
+  // the STDThread backend on every core: one thread would waste the node.
+  std::string backend = vtkSMPTools::GetBackend();
+  if (backend == "Sequential" && !std::getenv("VTK_SMP_BACKEND_IN_USE") &&
+    this->NumberOfThreads != 1)
+  {
+    backend = "STDThread";
+  }
+  int threads = this->NumberOfThreads;
+  if (threads <= 0)
+  {
+    threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  }
+  return vtkSMPTools::Config(threads, backend, false);
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
+{
+  if (!ren || !vol || !vol->GetProperty())
+  {
+    vtkErrorMacro("Render needs a renderer and a volume with a vtkVolumeProperty");
+    return;
+  }
+  if (vtkAlgorithm* producer = this->GetInputAlgorithm())
+  {
+    producer->Update();
+  }
+  vtkImageData* input = vtkImageData::SafeDownCast(this->GetInput());
+  if (!input)
+  {
+    vtkErrorMacro("No input: connect a vtkImageData with one-component point scalars");
+    return;
+  }
+  int dims[3];
+  input->GetDimensions(dims);
+  if (dims[0] < 2 || dims[1] < 2 || dims[2] < 2)
+  {
+    vtkErrorMacro("The input image must have at least 2 points along every axis to hold a cell; "
+                  "it has "
+      << dims[0] << " x " << dims[1] << " x " << dims[2]);
+    return;
+  }
+  int cellFlag = 0;
+  vtkDataArray* scalars = vtkAbstractMapper::GetScalars(
+    input, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
+  if (!scalars)
+  {
+    vtkErrorMacro("The input has no scalars to render (check the selected array)");
+    return;
+  }
+  if (cellFlag)
+  {
+    vtkErrorMacro("Cell scalars (array '" << (scalars->GetName() ? scalars->GetName() : "")
+                                          << "') are not supported yet: use point scalars, for "
+                                             "example through vtkCellDataToPointData");
+    return;
+  }
+  if (scalars->GetNumberOfComponents() != 1)
+  {
+    vtkErrorMacro("Array '" << (scalars->GetName() ? scalars->GetName() : "") << "' has "
+                            << scalars->GetNumberOfComponents()
+                            << " components; only one-component scalars are supported yet");
+    return;
+  }
+  double range[2];
+  scalars->GetFiniteRange(range, 0);
+  if (!(range[0] <= range[1]))
+  {
+    vtkErrorMacro("Array '" << (scalars->GetName() ? scalars->GetName() : "")
+                            << "' holds no finite value: nothing to render");
+    return;
+  }
+
+  vtkVolumeProperty* property = vol->GetProperty();
+  if (property->GetShade(0))
+  {
+    vtkWarningMacro("Shading is not supported yet; rendering without it (no gradients computed)");
+  }
+
+  vtkNew<vtkTimerLog> timer;
+  timer->StartTimer();
+  this->LastTableBuildSeconds = 0.0;
+  try
+  {
+    this->UpdateTransferFunction(property, range);
+    this->UpdatePatches(input, scalars);
+    this->RenderImage(ren, vol, input, scalars);
+  }
+  catch (const std::exception& e)
+  {
+    vtkErrorMacro("Rendering failed: " << e.what());
+    return;
+  }
+  timer->StopTimer();
+  this->LastRenderSeconds = timer->GetElapsedTime();
+  this->TimeToDraw = this->LastRenderSeconds;
+  this->DrawImage(ren, vol);
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::UpdateTransferFunction(
+  vtkVolumeProperty* property, const double range[2])
+{
+  Internals& impl = *this->Impl;
+  const bool gray = property->GetColorChannels(0) == 1;
+  vtkPiecewiseFunction* opacity = property->GetScalarOpacity(0);
+  vtkObject* color = gray ? static_cast<vtkObject*>(property->GetGrayTransferFunction(0))
+                          : static_cast<vtkObject*>(property->GetRGBTransferFunction(0));
+  const double unitDistance = property->GetScalarOpacityUnitDistance(0);
+  const int n = this->TransferFunctionSize;
+
+  const bool changed = impl.BuiltSize != n || impl.BuiltGray != gray ||
+    impl.ColorTime != color->GetMTime() || impl.OpacityTime != opacity->GetMTime() ||
+    impl.BuiltRange[0] != range[0] || impl.BuiltRange[1] != range[1] ||
+    impl.BuiltUnitDistance != unitDistance;
+  if (changed)
+  {
+    // Sample the transfer functions at the n table entries spanning the data
+    // range (GetTable samples at min + k (max - min) / (n - 1)).
+    std::vector<double> rgb(3 * static_cast<std::size_t>(n));
+    std::vector<double> alpha(n);
+    if (gray)
+    {
+      std::vector<double> g(n);
+      property->GetGrayTransferFunction(0)->GetTable(range[0], range[1], n, g.data());
+      for (int k = 0; k < n; ++k)
+      {
+        rgb[3 * k] = rgb[3 * k + 1] = rgb[3 * k + 2] = g[k];
+      }
+    }
+    else
+    {
+      property->GetRGBTransferFunction(0)->GetTable(range[0], range[1], n, rgb.data());
+    }
+    opacity->GetTable(range[0], range[1], n, alpha.data());
+    std::vector<std::array<double, 3>> colors(n);
+    std::vector<double> opacities(n);
+    for (int k = 0; k < n; ++k)
+    {
+      // Transfer functions may hold values slightly outside [0, 1]; VTK clamps too.
+      for (int c = 0; c < 3; ++c)
+      {
+        colors[k][c] = std::min(1.0, std::max(0.0, rgb[3 * k + c]));
+      }
+      opacities[k] = std::min(1.0, std::max(0.0, alpha[k]));
+    }
+    impl.TransferFunction = apv::TransferFunctionTable(std::move(colors), std::move(opacities),
+      range[0], range[1], unitDistance > 0.0 ? unitDistance : 1.0);
+    impl.BuiltSize = n;
+    impl.BuiltGray = gray;
+    impl.ColorTime = color->GetMTime();
+    impl.OpacityTime = opacity->GetMTime();
+    impl.BuiltRange[0] = range[0];
+    impl.BuiltRange[1] = range[1];
+    impl.BuiltUnitDistance = unitDistance;
+    impl.VisibilityValid = false; // patch visibility depends on the opacity
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::UpdatePatches(vtkImageData* input, vtkDataArray* scalars)
+{
+  Internals& impl = *this->Impl;
+  int dims[3];
+  input->GetDimensions(dims);
+  const std::array<int, 3> cells = { dims[0] - 1, dims[1] - 1, dims[2] - 1 };
+  const bool stale = !impl.Patches || impl.PatchScalars != scalars ||
+    impl.PatchDataTime < scalars->GetMTime() || impl.PatchSizeUsed != this->PatchSize ||
+    impl.Patches->GetCells() != cells;
+  if (stale)
+  {
+    impl.Patches.reset(new apv::PatchGrid(cells, this->PatchSize));
+    const std::array<std::ptrdiff_t, 3> strides = { 1, dims[0],
+      static_cast<std::ptrdiff_t>(dims[0]) * dims[1] };
+    switch (scalars->GetDataType())
+    {
+      vtkTemplateMacro(impl.Patches->ComputeRanges(apv::PatchView<VTK_TT>{
+        static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)), strides, cells }));
+      default:
+        throw std::runtime_error(
+          std::string("unsupported scalar type ") + scalars->GetDataTypeAsString());
+    }
+    impl.PatchScalars = scalars;
+    impl.PatchDataTime = scalars->GetMTime();
+    impl.PatchSizeUsed = this->PatchSize;
+    impl.VisibilityValid = false;
+  }
+  if (!impl.VisibilityValid)
+  {
+    const apv::TransferFunctionTable& tf = impl.TransferFunction;
+    impl.Patches->ComputeVisibility(
+      [&tf](double lo, double hi) { return apv::RangeHasOpacity(tf, lo, hi); });
+    impl.VisibilityValid = true;
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
+  vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars)
+{
+  Internals& impl = *this->Impl;
+  const int* size = ren->GetSize();
+  const int width = size[0];
+  const int height = size[1];
+  const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * std::max(height, 0);
+  impl.Width = width;
+  impl.Height = height;
+  impl.RGBA.assign(4 * pixels, 0.0f);
+  impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
+  impl.SampleCount.assign(pixels, 0);
+  this->LastNumberOfSamples = 0;
+  if (pixels == 0)
+  {
+    return;
+  }
+
+  // Depths are normalised by the volume's world diagonal, which changes only
+  // with the data and the volume's matrix (the paper's near/far planes change
+  // at every camera move and would force a table rebuild each time).
+  double bounds[6];
+  vol->GetBounds(bounds);
+  const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
+    (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) +
+    (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
+  apv::PreintegrationSettings tableSettings;
+  apv::DepthQuantizerParameters slices;
+  slices.Q = this->DepthSlices;
+  const bool improved = this->QuantizationMode == IMPROVED_QUANTIZATION;
+  tableSettings.Quantizer = apv::DepthQuantizer(
+    improved ? apv::DepthQuantizerMode::Improved : apv::DepthQuantizerMode::Paper, slices);
+  // The improved mode also looks the table up at the unquantised scalars.
+  tableSettings.FractionalIndex = improved;
+  tableSettings.NormalisationLength = diagonal > 0.0 ? diagonal : 1.0;
+  tableSettings.Integration = this->PreintegrationMode == PAPER_PREINTEGRATION
+    ? apv::PreintegrationMode::PaperEq5
+    : apv::PreintegrationMode::Accurate;
+  if (!impl.Table.Matches(impl.TransferFunction, tableSettings))
+  {
+    vtkNew<vtkTimerLog> tableTimer;
+    tableTimer->StartTimer();
+    impl.Table.Build(
+      impl.TransferFunction, tableSettings, this->ThreadingConfig().MaxNumberOfThreads);
+    tableTimer->StopTimer();
+    this->LastTableBuildSeconds = tableTimer->GetElapsedTime();
+    ++this->NumberOfTableBuilds;
+  }
+
+  // NDC -> continuous index of the input's point array, and NDC -> world.
+  vtkCamera* camera = ren->GetActiveCamera();
+  vtkNew<vtkMatrix4x4> worldToNDC;
+  worldToNDC->DeepCopy(
+    camera->GetCompositeProjectionTransformMatrix(ren->GetTiledAspectRatio(), -1.0, 1.0));
+  vtkNew<vtkMatrix4x4> ndcToWorld;
+  vtkMatrix4x4::Invert(worldToNDC, ndcToWorld);
+  int extent[6];
+  input->GetExtent(extent);
+  vtkNew<vtkMatrix4x4> localToIndex; // array position -> structured index
+  localToIndex->SetElement(0, 3, extent[0]);
+  localToIndex->SetElement(1, 3, extent[2]);
+  localToIndex->SetElement(2, 3, extent[4]);
+  vtkNew<vtkMatrix4x4> localToNDC;
+  vtkMatrix4x4::Multiply4x4(input->GetIndexToPhysicalMatrix(), localToIndex, localToNDC);
+  vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), localToNDC, localToNDC);
+  vtkMatrix4x4::Multiply4x4(worldToNDC, localToNDC, localToNDC);
+  vtkNew<vtkMatrix4x4> ndcToLocal;
+  vtkMatrix4x4::Invert(localToNDC, ndcToLocal);
+  const Matrix4 toWorld = ToArray(ndcToWorld);
+  const Matrix4 toLocal = ToArray(ndcToLocal);
+  const Matrix4 fromLocal = ToArray(localToNDC);
+
+  int dims[3];
+  input->GetDimensions(dims);
+
+  // The pixels the volume can cover: its projected box, or the whole
+  // viewport when part of the box is behind the eye (camera inside).
+  int x0 = 0, y0 = 0, x1 = width, y1 = height;
+  {
+    double lo[2] = { VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
+    double hi[2] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
+    bool allInFront = true;
+    for (int c = 0; c < 8 && allInFront; ++c)
+    {
+      std::array<double, 3> p;
+      allInFront = Project(fromLocal, (c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
+        (c & 4) ? dims[2] - 1 : 0, p);
+      for (int a = 0; a < 2 && allInFront; ++a)
+      {
+        lo[a] = std::min(lo[a], p[a]);
+        hi[a] = std::max(hi[a], p[a]);
+      }
+    }
+    if (allInFront)
+    {
+      x0 = std::max(0, static_cast<int>(std::floor((lo[0] + 1.0) * 0.5 * width)) - 1);
+      x1 = std::min(width, static_cast<int>(std::ceil((hi[0] + 1.0) * 0.5 * width)) + 1);
+      y0 = std::max(0, static_cast<int>(std::floor((lo[1] + 1.0) * 0.5 * height)) - 1);
+      y1 = std::min(height, static_cast<int>(std::ceil((hi[1] + 1.0) * 0.5 * height)) + 1);
+    }
+  }
+  if (x0 >= x1 || y0 >= y1)
+  {
+    return;
+  }
+
+  apv::RaySettings settings;
+  double spacing[3];
+  input->GetSpacing(spacing);
+  const double minSpacing = std::min(spacing[0], std::min(spacing[1], spacing[2]));
+  settings.Sampling = this->SamplingMethod == ADAPTIVE_SAMPLING ? apv::SamplingMethod::Adaptive
+                                                                : apv::SamplingMethod::Uniform;
+  settings.Step = this->SampleDistance > 0.0 ? this->SampleDistance : 0.5 * minSpacing;
+  settings.Tolerances.depth = this->ToleranceDepth * minSpacing;
+  settings.Tolerances.num = this->ToleranceNumber;
+  settings.Tolerances.range = this->ToleranceRange *
+    (impl.TransferFunction.GetScalarMax() - impl.TransferFunction.GetScalarMin());
+  apv::CompositorSettings compositing;
+  compositing.TerminationOpacity = this->EarlyTerminationOpacity;
+  const apv::Compositor compositor(impl.Table, compositing);
+
+  const int tilesX = (x1 - x0 + TileSize - 1) / TileSize;
+  const int tilesY = (y1 - y0 + TileSize - 1) / TileSize;
+  const std::array<std::ptrdiff_t, 3> strides = { 1, dims[0],
+    static_cast<std::ptrdiff_t>(dims[0]) * dims[1] };
+  const std::array<int, 3> cells = { dims[0] - 1, dims[1] - 1, dims[2] - 1 };
+
+  auto renderTiles = [&](auto* values)
+  {
+    using T = std::remove_const_t<std::remove_pointer_t<decltype(values)>>;
+    const apv::VolumeScene<T> scene{ apv::PatchView<T>{ values, strides, cells },
+      impl.Patches.get(), &compositor, settings };
+    vtkSMPThreadLocal<apv::RayScratch> scratch;
+    vtkSMPThreadLocal<vtkIdType> samples(0);
+    vtkSMPTools::For(0, static_cast<vtkIdType>(tilesX) * tilesY, 1,
+      [&](vtkIdType first, vtkIdType last)
+      {
+        apv::RayScratch& local = scratch.Local();
+        vtkIdType& count = samples.Local();
+        for (vtkIdType tile = first; tile < last; ++tile)
+        {
+          const int tx = x0 + static_cast<int>(tile % tilesX) * TileSize;
+          const int ty = y0 + static_cast<int>(tile / tilesX) * TileSize;
+          for (int y = ty; y < std::min(ty + TileSize, y1); ++y)
+          {
+            const double ndcY = 2.0 * (y + 0.5) / height - 1.0;
+            for (int x = tx; x < std::min(tx + TileSize, x1); ++x)
+            {
+              const double ndcX = 2.0 * (x + 0.5) / width - 1.0;
+              std::array<double, 3> nearWorld, farWorld, nearLocal, farLocal;
+              if (!Project(toWorld, ndcX, ndcY, -1.0, nearWorld) ||
+                !Project(toWorld, ndcX, ndcY, 1.0, farWorld) ||
+                !Project(toLocal, ndcX, ndcY, -1.0, nearLocal) ||
+                !Project(toLocal, ndcX, ndcY, 1.0, farLocal))
+              {
+                continue;
+              }
+              const double length =
+                std::sqrt((farWorld[0] - nearWorld[0]) * (farWorld[0] - nearWorld[0]) +
+                  (farWorld[1] - nearWorld[1]) * (farWorld[1] - nearWorld[1]) +
+                  (farWorld[2] - nearWorld[2]) * (farWorld[2] - nearWorld[2]));
+              if (!(length > 0.0))
+              {
+                continue;
+              }
+              apv::IndexRay ray;
+              for (int a = 0; a < 3; ++a)
+              {
+                ray.origin[a] = nearLocal[a];
+                ray.direction[a] = (farLocal[a] - nearLocal[a]) / length;
+              }
+              const apv::RayResult result = apv::TraceRay(scene, ray, 0.0, length, local);
+              const std::size_t pixel = static_cast<std::size_t>(y) * width + x;
+              std::copy(result.RGBA.begin(), result.RGBA.end(), impl.RGBA.begin() + 4 * pixel);
+              impl.Depth[pixel] = static_cast<float>(result.FirstHitDepth);
+              impl.SampleCount[pixel] = result.Samples;
+              count += result.Samples;
+            }
+          }
+        }
+      });
+    for (vtkIdType c : samples)
+    {
+      this->LastNumberOfSamples += c;
+    }
+  };
+
+  auto dispatch = [&]()
+  {
+    switch (scalars->GetDataType())
+    {
+      vtkTemplateMacro(renderTiles(static_cast<const VTK_TT*>(scalars->GetVoidPointer(0))));
+      default:
+        throw std::runtime_error(
+          std::string("unsupported scalar type ") + scalars->GetDataTypeAsString());
+    }
+  };
+  vtkSMPTools::LocalScope(this->ThreadingConfig(), dispatch);
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::DrawImage(vtkRenderer* ren, vtkVolume* vol)
+{
+  Internals& impl = *this->Impl;
+  if (impl.Width <= 0 || impl.Height <= 0)
+  {
+    return;
+  }
+  if (!impl.Display)
+  {
+    impl.Display.TakeReference(vtkRayCastImageDisplayHelper::New());
+    if (!impl.Display)
+    {
+      vtkErrorMacro("No OpenGL implementation of vtkRayCastImageDisplayHelper is available: "
+                    "initialise the VTK::RenderingVolumeOpenGL2 module (vtk_module_autoinit)");
+      return;
+    }
+    impl.Display->SetPreMultipliedColors(1);
+    impl.Display->SetPixelScale(1.0f);
+  }
+  // 16 bits per channel: 8 would band the faint premultiplied tails.
+  const std::size_t n = impl.RGBA.size();
+  impl.Display16.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const float v = std::min(1.0f, std::max(0.0f, impl.RGBA[i]));
+    impl.Display16[i] = static_cast<unsigned short>(v * 65535.0f + 0.5f);
+  }
+  int size[2] = { impl.Width, impl.Height };
+  int origin[2] = { 0, 0 };
+  impl.Display->RenderTexture(vol, ren, size, size, size, origin, -1.0f, impl.Display16.data());
+}
+
+//------------------------------------------------------------------------------
+bool vtkAdaptivePreintegratedVolumeMapper::GetResultImage(vtkImageData* image)
+{
+  const Internals& impl = *this->Impl;
+  if (!image || impl.Width <= 0 || impl.Height <= 0)
+  {
+    return false;
+  }
+  image->Initialize();
+  image->SetDimensions(impl.Width, impl.Height, 1);
+  const vtkIdType pixels = static_cast<vtkIdType>(impl.Width) * impl.Height;
+  vtkNew<vtkFloatArray> rgba;
+  rgba->SetName("RGBA");
+  rgba->SetNumberOfComponents(4);
+  rgba->SetNumberOfTuples(pixels);
+  std::copy(impl.RGBA.begin(), impl.RGBA.end(), rgba->GetPointer(0));
+  vtkNew<vtkFloatArray> depth;
+  depth->SetName("Depth");
+  depth->SetNumberOfTuples(pixels);
+  std::copy(impl.Depth.begin(), impl.Depth.end(), depth->GetPointer(0));
+  vtkNew<vtkTypeUInt32Array> count;
+  count->SetName("SampleCount");
+  count->SetNumberOfTuples(pixels);
+  std::copy(impl.SampleCount.begin(), impl.SampleCount.end(), count->GetPointer(0));
+  image->GetPointData()->SetScalars(rgba);
+  image->GetPointData()->AddArray(depth);
+  image->GetPointData()->AddArray(count);
+  return true;
+}
+
+//------------------------------------------------------------------------------
+bool vtkAdaptivePreintegratedVolumeMapper::WriteOpenEXR(const char* fileName)
+{
+  const Internals& impl = *this->Impl;
+  if (!fileName || !*fileName)
+  {
+    vtkErrorMacro("WriteOpenEXR needs a file name");
+    return false;
+  }
+  if (impl.Width <= 0 || impl.Height <= 0)
+  {
+    vtkErrorMacro("WriteOpenEXR: nothing has been rendered yet");
+    return false;
+  }
+  try
+  {
+    apv::WriteOpenEXR(fileName,
+      apv::RenderedImageView{
+        impl.Width, impl.Height, impl.RGBA.data(), impl.Depth.data(), impl.SampleCount.data() });
+  }
+  catch (const std::exception& e)
+  {
+    vtkErrorMacro(<< e.what());
+    return false;
+  }
+  return true;
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent
+     << "SamplingMethod: " << (this->SamplingMethod == ADAPTIVE_SAMPLING ? "Adaptive" : "Uniform")
+     << "\n";
+  os << indent << "SampleDistance: " << this->SampleDistance << "\n";
+  os << indent << "ToleranceDepth: " << this->ToleranceDepth << "\n";
+  os << indent << "ToleranceNumber: " << this->ToleranceNumber << "\n";
+  os << indent << "ToleranceRange: " << this->ToleranceRange << "\n";
+  os << indent << "TransferFunctionSize: " << this->TransferFunctionSize << "\n";
+  os << indent << "DepthSlices: " << this->DepthSlices << "\n";
+  os << indent << "QuantizationMode: "
+     << (this->QuantizationMode == PAPER_QUANTIZATION ? "Paper" : "Improved") << "\n";
+  os << indent << "PreintegrationMode: "
+     << (this->PreintegrationMode == PAPER_PREINTEGRATION ? "Paper" : "Accurate") << "\n";
+  os << indent << "PatchSize: " << this->PatchSize << "\n";
+  os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
+  os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "LastNumberOfSamples: " << this->LastNumberOfSamples << "\n";
+  os << indent << "LastRenderSeconds: " << this->LastRenderSeconds << "\n";
+}

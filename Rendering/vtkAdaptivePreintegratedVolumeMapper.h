@@ -1,0 +1,198 @@
+/**
+ * @class vtkAdaptivePreintegratedVolumeMapper
+ * @brief Ray-casting volume mapper that samples at the extremal points of the
+ * trilinear field and composites through a preintegration table.
+ *
+ * The mapper implements the stages of Wang et al., "parallel preintegration
+ * volume rendering based on adaptive sampling": the volume is cut into
+ * patches (bricks of PatchSize^3 cells); each ray is sampled patch by patch
+ * into packages of ordered sampling points; the packages of a ray are
+ * composited front to back through a preintegration table whose depth axis
+ * is quantised logarithmically. The numerics live in the VTK-free core
+ * (Rendering/Core, namespace apv); this class only adapts VTK's data, camera
+ * and volume property to it and draws the result.
+ *
+ * Input: vtkImageData with one-component point scalars of any numeric type.
+ * The colour and scalar opacity transfer functions and the scalar opacity
+ * unit distance of the vtkVolumeProperty have VTK's meaning, so that at fine
+ * sampling the image matches vtkFixedPointVolumeRayCastMapper's. Perspective
+ * and parallel projection and a camera inside the volume are supported.
+ *
+ * After each render the float image (premultiplied RGBA), the world distance
+ * of the first visible sample per pixel, and the number of sampling points
+ * per ray can be read back (GetResultImage) or written as one OpenEXR file
+ * (WriteOpenEXR).
+ */
+#ifndef vtkAdaptivePreintegratedVolumeMapper_h
+#define vtkAdaptivePreintegratedVolumeMapper_h
+
+#include "vtkAdaptiveVolumeRenderingModule.h" // For export macro
+#include "vtkSMPTools.h"                      // For vtkSMPTools::Config
+#include "vtkVolumeMapper.h"
+
+#include <memory> // For std::unique_ptr
+
+class vtkDataArray;
+class vtkImageData;
+class vtkVolumeProperty;
+
+class VTKADAPTIVEVOLUMERENDERING_EXPORT vtkAdaptivePreintegratedVolumeMapper
+  : public vtkVolumeMapper
+{
+public:
+  static vtkAdaptivePreintegratedVolumeMapper* New();
+  vtkTypeMacro(vtkAdaptivePreintegratedVolumeMapper, vtkVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum SamplingMethods
+  {
+    ADAPTIVE_SAMPLING = 0, ///< sampling points at the field's extremal points (the paper)
+    UNIFORM_SAMPLING = 1   ///< equidistant sampling points (the paper's baseline)
+  };
+  enum QuantizationModes
+  {
+    PAPER_QUANTIZATION = 0,   ///< Eq. 6 and 7 of the paper, nearest slice
+    IMPROVED_QUANTIZATION = 1 ///< exact opacity for any depth, colour interpolated between slices
+  };
+  enum PreintegrationModes
+  {
+    PAPER_PREINTEGRATION = 0,   ///< Eq. 5 with the paper's opacity correction
+    ACCURATE_PREINTEGRATION = 1 ///< the emission-absorption integral of a linear ramp
+  };
+
+  ///@{
+  /// How sampling points are placed along the rays (default ADAPTIVE_SAMPLING).
+  vtkSetClampMacro(SamplingMethod, int, ADAPTIVE_SAMPLING, UNIFORM_SAMPLING);
+  vtkGetMacro(SamplingMethod, int);
+  void SetSamplingMethodToAdaptive() { this->SetSamplingMethod(ADAPTIVE_SAMPLING); }
+  void SetSamplingMethodToUniform() { this->SetSamplingMethod(UNIFORM_SAMPLING); }
+  ///@}
+
+  ///@{
+  /// Distance between samples of uniform sampling, in world units. 0 (the
+  /// default) means half the smallest voxel spacing.
+  vtkSetClampMacro(SampleDistance, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(SampleDistance, double);
+  ///@}
+
+  ///@{
+  /// The paper's merging tolerances of adaptive sampling. ToleranceDepth is
+  /// the longest merged monotone interval, in units of the smallest voxel
+  /// spacing (default 4). ToleranceNumber is the largest number of cell
+  /// intervals merged into one (default 8). ToleranceRange is the largest
+  /// change of the scalar over one merged interval, as a fraction of the
+  /// scalar range (default 1/64).
+  vtkSetClampMacro(ToleranceDepth, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(ToleranceDepth, double);
+  vtkSetClampMacro(ToleranceNumber, int, 1, VTK_INT_MAX);
+  vtkGetMacro(ToleranceNumber, int);
+  vtkSetClampMacro(ToleranceRange, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(ToleranceRange, double);
+  ///@}
+
+  ///@{
+  /// Entries n of the discretised transfer functions (the preintegration
+  /// table's scalar axes, default 256) and depth slices q (default 64).
+  vtkSetClampMacro(TransferFunctionSize, int, 2, 4096);
+  vtkGetMacro(TransferFunctionSize, int);
+  vtkSetClampMacro(DepthSlices, int, 4, 1024);
+  vtkGetMacro(DepthSlices, int);
+  ///@}
+
+  ///@{
+  /// Depth quantisation (default IMPROVED_QUANTIZATION) and table integration
+  /// (default ACCURATE_PREINTEGRATION); the PAPER_ modes are the paper's
+  /// formulas as written, kept for comparison.
+  vtkSetClampMacro(QuantizationMode, int, PAPER_QUANTIZATION, IMPROVED_QUANTIZATION);
+  vtkGetMacro(QuantizationMode, int);
+  vtkSetClampMacro(PreintegrationMode, int, PAPER_PREINTEGRATION, ACCURATE_PREINTEGRATION);
+  vtkGetMacro(PreintegrationMode, int);
+  ///@}
+
+  ///@{
+  /// Cells per patch along each axis (default 32). Patches are the unit of
+  /// empty-space skipping and of distribution between processes.
+  vtkSetClampMacro(PatchSize, int, 1, 4096);
+  vtkGetMacro(PatchSize, int);
+  ///@}
+
+  ///@{
+  /// A ray stops once its opacity reaches this value (default 0.999).
+  vtkSetClampMacro(EarlyTerminationOpacity, double, 0.0, 1.0);
+  vtkGetMacro(EarlyTerminationOpacity, double);
+  ///@}
+
+  ///@{
+  /// Threads for ray casting and table building; 0 (default) uses every
+  /// core. When VTK's SMP backend is Sequential (Debian's default) and
+  /// VTK_SMP_BACKEND_IN_USE is not set, the mapper renders with the
+  /// STDThread backend; NumberOfThreads = 1 renders on the calling thread.
+  vtkSetClampMacro(NumberOfThreads, int, 0, 1024);
+  vtkGetMacro(NumberOfThreads, int);
+  ///@}
+
+  /// Renders the volume into the renderer's viewport.
+  void Render(vtkRenderer* ren, vtkVolume* vol) override;
+  void ReleaseGraphicsResources(vtkWindow*) override;
+
+  /// Copies the last rendered image into `image`: a 2D vtkImageData of the
+  /// viewport's size with point arrays "RGBA" (float, 4 components,
+  /// premultiplied), "Depth" (float, world distance from the near plane of
+  /// the first sample with non-zero opacity, +inf where none) and
+  /// "SampleCount" (unsigned int). Returns false if nothing was rendered yet.
+  bool GetResultImage(vtkImageData* image);
+
+  /// Writes the last rendered image as one OpenEXR file with channels R, G,
+  /// B, A, Z and SampleCount. Returns false (and reports an error) if there
+  /// is no image or the file cannot be written.
+  bool WriteOpenEXR(const char* fileName);
+
+  /// Sampling points placed during the last render, over all rays.
+  vtkGetMacro(LastNumberOfSamples, vtkIdType);
+  /// Seconds the last render took (ray casting and compositing, without
+  /// drawing), and the part of it spent rebuilding the preintegration table.
+  vtkGetMacro(LastRenderSeconds, double);
+  vtkGetMacro(LastTableBuildSeconds, double);
+  /// How often the preintegration table has been built; tests use it to check
+  /// that it is rebuilt only when the transfer functions change.
+  vtkGetMacro(NumberOfTableBuilds, int);
+
+protected:
+  vtkAdaptivePreintegratedVolumeMapper();
+  ~vtkAdaptivePreintegratedVolumeMapper() override;
+
+  int SamplingMethod;
+  double SampleDistance;
+  double ToleranceDepth;
+  int ToleranceNumber;
+  double ToleranceRange;
+  int TransferFunctionSize;
+  int DepthSlices;
+  int QuantizationMode;
+  int PreintegrationMode;
+  int PatchSize;
+  double EarlyTerminationOpacity;
+  int NumberOfThreads;
+
+  vtkIdType LastNumberOfSamples;
+  double LastRenderSeconds;
+  double LastTableBuildSeconds;
+  int NumberOfTableBuilds;
+
+private:
+  vtkAdaptivePreintegratedVolumeMapper(const vtkAdaptivePreintegratedVolumeMapper&) = delete;
+  void operator=(const vtkAdaptivePreintegratedVolumeMapper&) = delete;
+
+  vtkSMPTools::Config ThreadingConfig() const;
+
+  // The stages of one render; each throws std::exception on bad input.
+  void UpdateTransferFunction(vtkVolumeProperty* property, const double range[2]);
+  void UpdatePatches(vtkImageData* input, vtkDataArray* scalars);
+  void RenderImage(vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars);
+  void DrawImage(vtkRenderer* ren, vtkVolume* vol);
+
+  struct Internals;
+  std::unique_ptr<Internals> Impl;
+};
+
+#endif

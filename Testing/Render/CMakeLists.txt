@@ -1,0 +1,55 @@
+# VTK-style tests of the mapper (label: render): regression images against
+# baselines in Data/Baseline, the comparison with VTK's fixed-point ray
+# caster, the OpenEXR round trip and bad input. They need an X display; the
+# test command (scripts/test.sh) provides one with xvfb-run.
+set(APV_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+  "The shared real datasets (open-scivis/, vtk-classic/)")
+set(APV_BASELINES "${PROJECT_SOURCE_DIR}/Data/Baseline")
+set(temporary "${CMAKE_CURRENT_BINARY_DIR}/Temporary")
+file(MAKE_DIRECTORY "${temporary}")
+
+# The default scene's CT ships in Debian's invesalius-examples as a tar.gz;
+# its raw volume is extracted into the build tree.
+set(APV_CRANIUM_ARCHIVE "/usr/share/doc/invesalius-examples/examples/Cranium.inv3" CACHE FILEPATH
+  "InVesalius example project holding the default scene's CT")
+set(APV_CRANIUM_RAW "${PROJECT_BINARY_DIR}/Data/cranium-int16-256x256x108.raw")
+if(NOT EXISTS "${APV_CRANIUM_RAW}")
+  if(NOT EXISTS "${APV_CRANIUM_ARCHIVE}")
+    message(FATAL_ERROR "${APV_CRANIUM_ARCHIVE} is missing: run scripts/setup.sh (invesalius-examples)")
+  endif()
+  file(ARCHIVE_EXTRACT INPUT "${APV_CRANIUM_ARCHIVE}" DESTINATION "${PROJECT_BINARY_DIR}/Data/inv3"
+    PATTERNS "*/matrix.dat")
+  file(GLOB_RECURSE matrix "${PROJECT_BINARY_DIR}/Data/inv3/*matrix.dat")
+  file(RENAME "${matrix}" "${APV_CRANIUM_RAW}")
+endif()
+set(APV_CRANIUM_RAW "${APV_CRANIUM_RAW}" PARENT_SCOPE)
+
+set(image_tests
+  TestAdaptiveVolumeMapperMarschnerLobb
+  TestAdaptiveVolumeMapperIronProtein
+  TestAdaptiveVolumeMapperCranium
+  TestAdaptiveVolumeMapperCameraInside)
+set(other_tests
+  TestAdaptiveVolumeMapperVersusFixedPoint
+  TestAdaptiveVolumeMapperOpenEXR
+  TestAdaptiveVolumeMapperBadInput)
+
+set(sources)
+foreach(test IN LISTS image_tests other_tests)
+  list(APPEND sources ${test}.cxx)
+endforeach()
+create_test_sourcelist(driver apvRenderTests.cxx ${sources})
+add_executable(apvRenderTests ${driver})
+target_link_libraries(apvRenderTests PRIVATE apvScenes AdaptiveVolume::Rendering
+  VTK::TestingRendering VTK::TestingCore VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2
+  VTK::IOImage VTK::InteractionStyle OpenEXR::OpenEXR apv_warnings)
+vtk_module_autoinit(TARGETS apvRenderTests MODULES
+  VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
+
+foreach(test IN LISTS image_tests other_tests)
+  add_test(NAME Render.${test}
+    COMMAND apvRenderTests ${test}
+      -D "${APV_SHARED_DATA}" -T "${temporary}" -V "${APV_BASELINES}/${test}.png"
+      --cranium "${APV_CRANIUM_RAW}")
+  set_tests_properties(Render.${test} PROPERTIES LABELS render TIMEOUT 300)
+endforeach()

@@ -1,0 +1,83 @@
+// Bad input gets an error that names the problem, never a crash or an image.
+#include "TestUtilities.h"
+#include "vtkAdaptivePreintegratedVolumeMapper.h"
+#include "vtkCellData.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkDoubleArray.h"
+#include "vtkFloatArray.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkTestErrorObserver.h"
+#include "vtkVolumeProperty.h"
+
+#include <iostream>
+#include <limits>
+
+namespace
+{
+vtkSmartPointer<vtkImageData> MakeImage(int nx, int ny, int nz, int components, double value)
+{
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetDimensions(nx, ny, nz);
+  vtkNew<vtkFloatArray> values;
+  values->SetName("values");
+  values->SetNumberOfComponents(components);
+  values->SetNumberOfTuples(image->GetNumberOfPoints());
+  values->Fill(value);
+  image->GetPointData()->SetScalars(values);
+  return image;
+}
+
+/// Renders `image` and checks that the mapper reported an error containing
+/// `expected`, and drew nothing.
+bool ExpectError(vtkImageData* image, const std::string& expected)
+{
+  vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+  vtkNew<vtkTest::ErrorObserver> errors;
+  mapper->AddObserver(vtkCommand::ErrorEvent, errors);
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(0.0, 1.0, 1.0, 1.0);
+  color->AddRGBPoint(1.0, 1.0, 1.0, 1.0);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  opacity->AddPoint(0.0, 1.0);
+  opacity->AddPoint(1.0, 1.0);
+  vtkNew<vtkVolumeProperty> property;
+  property->SetColor(color);
+  property->SetScalarOpacity(opacity);
+  apvScenes::Scene scene;
+  scene.Image = image;
+  scene.Property = property;
+  apvTest::SceneWindow view(scene, mapper, 32, 32);
+  view.Window->Render();
+  if (errors->CheckErrorMessage(expected) != 0)
+  {
+    std::cerr << "expected an error containing '" << expected << "'\n";
+    return false;
+  }
+  std::cout << "ok: " << errors->GetErrorMessage();
+  return true;
+}
+}
+
+int TestAdaptiveVolumeMapperBadInput(int, char*[])
+{
+  bool ok = true;
+  ok &= ExpectError(MakeImage(8, 8, 8, 3, 0.5), "has 3 components");
+  ok &= ExpectError(MakeImage(8, 8, 1, 1, 0.5), "at least 2 points along every axis");
+  ok &=
+    ExpectError(MakeImage(8, 8, 8, 1, std::numeric_limits<double>::quiet_NaN()), "no finite value");
+
+  vtkSmartPointer<vtkImageData> cellOnly = MakeImage(8, 8, 8, 1, 0.5);
+  vtkNew<vtkDoubleArray> cells;
+  cells->SetName("cells");
+  cells->SetNumberOfTuples(cellOnly->GetNumberOfCells());
+  cells->Fill(0.5);
+  cellOnly->GetPointData()->Initialize();
+  cellOnly->GetCellData()->SetScalars(cells);
+  ok &= ExpectError(cellOnly, "Cell scalars");
+
+  vtkNew<vtkImageData> noScalars;
+  noScalars->SetDimensions(4, 4, 4);
+  ok &= ExpectError(noScalars, "no scalars");
+  return ok ? 0 : 1;
+}

@@ -1,0 +1,23 @@
+// Regression image of a real CT (the InVesalius skull, 256 x 256 x 108
+// int16): the project's default scene.
+#include "TestUtilities.h"
+#include "vtkAdaptivePreintegratedVolumeMapper.h"
+#include "vtkRegressionTestImage.h"
+
+int TestAdaptiveVolumeMapperCranium(int argc, char* argv[])
+{
+  std::string raw;
+  for (int i = 1; i + 1 < argc; ++i)
+  {
+    if (std::string(argv[i]) == "--cranium")
+    {
+      raw = argv[i + 1];
+    }
+  }
+  const apvScenes::Scene scene = apvScenes::MakeCraniumScene(raw);
+  vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+  apvTest::SceneWindow view(scene, mapper, 300, 300);
+  view.Window->Render();
+  const int result = vtkRegressionTestImageThreshold(view.Window, 0.05);
+  return result == vtkRegressionTester::PASSED ? 0 : 1;
+}

@@ -1,0 +1,139 @@
+// OpenEXR round trip: the file the mapper writes is read back with the
+// OpenEXR library; its channel names, types and values must be the mapper's
+// result image.
+#include "TestUtilities.h"
+#include "vtkAdaptivePreintegratedVolumeMapper.h"
+#include "vtkFloatArray.h"
+#include "vtkPointData.h"
+#include "vtkTypeUInt32Array.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+
+#include <cmath>
+#include <iostream>
+#include <set>
+#include <vector>
+
+int TestAdaptiveVolumeMapperOpenEXR(int argc, char* argv[])
+{
+  std::string temp = ".";
+  for (int i = 1; i + 1 < argc; ++i)
+  {
+    if (std::string(argv[i]) == "-T")
+    {
+      temp = argv[i + 1];
+    }
+  }
+  const apvScenes::Scene scene = apvScenes::MakeMarschnerLobbScene(41);
+  vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+  apvTest::SceneWindow view(scene, mapper, 64, 48);
+  view.Window->Render();
+  const std::string file = temp + "/TestAdaptiveVolumeMapperOpenEXR.exr";
+  if (!mapper->WriteOpenEXR(file.c_str()))
+  {
+    return 1;
+  }
+  vtkNew<vtkImageData> result;
+  if (!mapper->GetResultImage(result))
+  {
+    std::cerr << "no result image\n";
+    return 1;
+  }
+
+  Imf::InputFile in(file.c_str());
+  const Imath::Box2i window = in.header().dataWindow();
+  const int width = window.max.x - window.min.x + 1;
+  const int height = window.max.y - window.min.y + 1;
+  if (width != 64 || height != 48)
+  {
+    std::cerr << "size " << width << "x" << height << ", expected 64x48\n";
+    return 1;
+  }
+  std::set<std::string> names;
+  for (auto c = in.header().channels().begin(); c != in.header().channels().end(); ++c)
+  {
+    names.insert(c.name());
+    const bool wantUInt = std::string(c.name()) == "SampleCount";
+    if ((c.channel().type == Imf::UINT) != wantUInt)
+    {
+      std::cerr << "channel " << c.name() << " has the wrong pixel type\n";
+      return 1;
+    }
+  }
+  const std::set<std::string> expected = { "R", "G", "B", "A", "Z", "SampleCount" };
+  if (names != expected)
+  {
+    std::cerr << "unexpected channel names\n";
+    return 1;
+  }
+
+  const std::size_t pixels = static_cast<std::size_t>(width) * height;
+  std::vector<float> rgba(4 * pixels), z(pixels);
+  std::vector<unsigned int> count(pixels);
+  Imf::FrameBuffer frame;
+  const char* rgbaNames[4] = { "R", "G", "B", "A" };
+  for (int c = 0; c < 4; ++c)
+  {
+    frame.insert(rgbaNames[c],
+      Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(rgba.data() + c), 4 * sizeof(float),
+        4 * sizeof(float) * width));
+  }
+  frame.insert("Z",
+    Imf::Slice(
+      Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float), sizeof(float) * width));
+  frame.insert("SampleCount",
+    Imf::Slice(Imf::UINT, reinterpret_cast<char*>(count.data()), sizeof(unsigned int),
+      sizeof(unsigned int) * width));
+  in.setFrameBuffer(frame);
+  in.readPixels(window.min.y, window.max.y);
+
+  auto* wantRGBA = vtkFloatArray::SafeDownCast(result->GetPointData()->GetArray("RGBA"));
+  auto* wantZ = vtkFloatArray::SafeDownCast(result->GetPointData()->GetArray("Depth"));
+  auto* wantCount =
+    vtkTypeUInt32Array::SafeDownCast(result->GetPointData()->GetArray("SampleCount"));
+  if (!wantRGBA || !wantZ || !wantCount)
+  {
+    std::cerr << "result image lacks its arrays\n";
+    return 1;
+  }
+  int visible = 0;
+  for (int y = 0; y < height; ++y)
+  {
+    for (int x = 0; x < width; ++x)
+    {
+      // EXR's first line is the top; VTK's first row is the bottom.
+      const std::size_t file_i = static_cast<std::size_t>(y) * width + x;
+      const vtkIdType vtk_i = static_cast<vtkIdType>(height - 1 - y) * width + x;
+      for (int c = 0; c < 4; ++c)
+      {
+        if (rgba[4 * file_i + c] != wantRGBA->GetValue(4 * vtk_i + c))
+        {
+          std::cerr << "RGBA differs at " << x << "," << y << "\n";
+          return 1;
+        }
+      }
+      const float wz = wantZ->GetValue(vtk_i);
+      if (!(z[file_i] == wz || (std::isinf(wz) && std::isinf(z[file_i]))))
+      {
+        std::cerr << "Z differs at " << x << "," << y << "\n";
+        return 1;
+      }
+      if (count[file_i] != wantCount->GetValue(vtk_i))
+      {
+        std::cerr << "SampleCount differs at " << x << "," << y << "\n";
+        return 1;
+      }
+      visible += rgba[4 * file_i + 3] > 0.0f ? 1 : 0;
+    }
+  }
+  if (visible == 0)
+  {
+    std::cerr << "the image is empty: a round trip of nothing proves nothing\n";
+    return 1;
+  }
+  std::cout << "OpenEXR round trip of " << pixels << " pixels (" << visible << " visible) ok\n";
+  return 0;
+}
