@@ -70,3 +70,4 @@ paraview_plugin_build(
 add_subdirectory(Rendering/Apps)
 add_subdirectory(Testing/Render)
 add_subdirectory(Testing/Python)
+include(Testing/Bench/FrameTime.cmake)

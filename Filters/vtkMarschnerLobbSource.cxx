@@ -70,7 +70,8 @@ int vtkMarschnerLobbSource::RequestInformation(
 }
 
 //------------------------------------------------------------------------------
-void vtkMarschnerLobbSource::ExecuteDataWithInformation(vtkDataObject* output, vtkInformation* outInfo)
+void vtkMarschnerLobbSource::ExecuteDataWithInformation(
+  vtkDataObject* output, vtkInformation* outInfo)
 {
   vtkImageData* image = this->AllocateOutputData(output, outInfo);
   if (!image)

@@ -77,24 +77,31 @@ Scene MakeCraniumScene(const std::string& rawFile)
   scene.Name = "cranium";
   scene.Image = ReadRaw(rawFile, VTK_SHORT, dims, spacing);
   vtkNew<vtkColorTransferFunction> color;
+  // Skin (around -300..100 HU) faint and warm, bone (from 300 HU) ivory.
   color->AddRGBPoint(-1024, 0.0, 0.0, 0.0);
-  color->AddRGBPoint(-600, 0.55, 0.25, 0.15);
-  color->AddRGBPoint(-100, 0.88, 0.60, 0.50);
-  color->AddRGBPoint(200, 1.0, 0.94, 0.85);
-  color->AddRGBPoint(1500, 1.0, 1.0, 0.95);
+  color->AddRGBPoint(-500, 0.62, 0.36, 0.18);
+  color->AddRGBPoint(0, 0.88, 0.60, 0.48);
+  color->AddRGBPoint(300, 0.95, 0.85, 0.70);
+  color->AddRGBPoint(1200, 1.0, 1.0, 0.92);
   color->AddRGBPoint(3033, 1.0, 1.0, 1.0);
   vtkNew<vtkPiecewiseFunction> opacity;
   opacity->AddPoint(-1024, 0.0);
-  opacity->AddPoint(-700, 0.0);
-  opacity->AddPoint(-400, 0.02);
-  opacity->AddPoint(100, 0.02);
-  opacity->AddPoint(250, 0.35);
-  opacity->AddPoint(1200, 0.85);
+  opacity->AddPoint(-600, 0.0);
+  opacity->AddPoint(-300, 0.006);
+  opacity->AddPoint(150, 0.006);
+  opacity->AddPoint(350, 0.25);
+  opacity->AddPoint(1200, 0.8);
   opacity->AddPoint(3033, 0.9);
-  scene.Property = MakeProperty(color, opacity, 2.0);
-  scene.Elevation = -80.0;
-  scene.Azimuth = 30.0;
-  scene.Zoom = 1.3;
+  scene.Property = MakeProperty(color, opacity, 1.0);
+  scene.ViewFrom[0] = 0.0;
+  scene.ViewFrom[1] = -1.0;
+  scene.ViewFrom[2] = 0.0;
+  scene.ViewUp[0] = 0.0;
+  scene.ViewUp[1] = 0.0;
+  scene.ViewUp[2] = 1.0;
+  scene.Azimuth = 35.0;
+  scene.Elevation = 10.0;
+  scene.Zoom = 1.4;
   return scene;
 }
 
@@ -149,7 +156,7 @@ Scene MakeMarschnerLobbScene(int points)
   opacity->AddPoint(0.55, 0.6);
   opacity->AddPoint(0.7, 0.1);
   opacity->AddPoint(1.0, 0.3);
-  scene.Property = MakeProperty(color, opacity, 0.05);
+  scene.Property = MakeProperty(color, opacity, 0.25);
   scene.Azimuth = 30.0;
   scene.Elevation = 25.0;
   return scene;
@@ -203,8 +210,11 @@ Scene MakeScene(const std::string& name, const std::string& file, int size)
 //------------------------------------------------------------------------------
 void PlaceCamera(const Scene& scene, vtkRenderer* renderer)
 {
-  renderer->ResetCamera(scene.Image->GetBounds());
   vtkCamera* camera = renderer->GetActiveCamera();
+  camera->SetFocalPoint(0.0, 0.0, 0.0);
+  camera->SetPosition(scene.ViewFrom);
+  camera->SetViewUp(scene.ViewUp);
+  renderer->ResetCamera(scene.Image->GetBounds());
   camera->Azimuth(scene.Azimuth);
   camera->Elevation(scene.Elevation);
   camera->OrthogonalizeViewUp();

@@ -22,7 +22,9 @@ struct Scene
   std::string Name;
   vtkSmartPointer<vtkImageData> Image;
   vtkSmartPointer<vtkVolumeProperty> Property;
-  double Azimuth = 0.0;   ///< camera azimuth from the default view (degrees)
+  double ViewFrom[3] = { 0.0, 0.0, 1.0 }; ///< direction from the volume's centre to the camera
+  double ViewUp[3] = { 0.0, 1.0, 0.0 };
+  double Azimuth = 0.0;   ///< then this camera azimuth (degrees)
   double Elevation = 0.0; ///< camera elevation (degrees)
   double Zoom = 1.0;
 };

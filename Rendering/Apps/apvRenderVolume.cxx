@@ -6,6 +6,9 @@
 //                   [--size 800x800] [--mapper apv|fixedpoint]
 //                   [--sampling adaptive|uniform] [--sample-distance D]
 //                   [--threads N] [--repeat N] [--points N (ml)]
+//                   [--tolerance-depth VOXELS] [--tolerance-number N]
+//                   [--tolerance-range FRACTION] [--quantization paper|improved]
+//                   [--preintegration paper|accurate]
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
@@ -47,6 +50,11 @@ struct Options
   int Threads = 0;
   int Repeat = 1;
   int Points = 41;
+  double ToleranceDepth = -1.0; // < 0: the mapper's default
+  int ToleranceNumber = -1;
+  double ToleranceRange = -1.0;
+  std::string Quantization = "improved";
+  std::string Preintegration = "accurate";
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -100,6 +108,16 @@ Options Parse(int argc, char* argv[])
         o.Repeat = std::max(1, std::stoi(value()));
       else if (a == "--points")
         o.Points = std::stoi(value());
+      else if (a == "--tolerance-depth")
+        o.ToleranceDepth = std::stod(value());
+      else if (a == "--tolerance-number")
+        o.ToleranceNumber = std::stoi(value());
+      else if (a == "--tolerance-range")
+        o.ToleranceRange = std::stod(value());
+      else if (a == "--quantization")
+        o.Quantization = value();
+      else if (a == "--preintegration")
+        o.Preintegration = value();
       else
         Usage("unknown option " + a);
     }
@@ -112,6 +130,10 @@ Options Parse(int argc, char* argv[])
     Usage("--mapper is apv or fixedpoint, got '" + o.Mapper + "'");
   if (o.Sampling != "adaptive" && o.Sampling != "uniform")
     Usage("--sampling is adaptive or uniform, got '" + o.Sampling + "'");
+  if (o.Quantization != "paper" && o.Quantization != "improved")
+    Usage("--quantization is paper or improved, got '" + o.Quantization + "'");
+  if (o.Preintegration != "paper" && o.Preintegration != "accurate")
+    Usage("--preintegration is paper or accurate, got '" + o.Preintegration + "'");
   return o;
 }
 }
@@ -135,6 +157,18 @@ int main(int argc, char* argv[])
           : vtkAdaptivePreintegratedVolumeMapper::UNIFORM_SAMPLING);
       ours->SetSampleDistance(options.SampleDistance);
       ours->SetNumberOfThreads(options.Threads);
+      if (options.ToleranceDepth >= 0.0)
+        ours->SetToleranceDepth(options.ToleranceDepth);
+      if (options.ToleranceNumber >= 1)
+        ours->SetToleranceNumber(options.ToleranceNumber);
+      if (options.ToleranceRange >= 0.0)
+        ours->SetToleranceRange(options.ToleranceRange);
+      ours->SetQuantizationMode(options.Quantization == "paper"
+          ? vtkAdaptivePreintegratedVolumeMapper::PAPER_QUANTIZATION
+          : vtkAdaptivePreintegratedVolumeMapper::IMPROVED_QUANTIZATION);
+      ours->SetPreintegrationMode(options.Preintegration == "paper"
+          ? vtkAdaptivePreintegratedVolumeMapper::PAPER_PREINTEGRATION
+          : vtkAdaptivePreintegratedVolumeMapper::ACCURATE_PREINTEGRATION);
       volume->SetMapper(ours);
     }
     else

@@ -6,3 +6,10 @@ add_executable(apvCoreBench
   BenchSampler.cxx
 )
 target_link_libraries(apvCoreBench PRIVATE apv_rendering_core benchmark::benchmark_main apv_core_warnings)
+
+# A short run in the suite, so the benchmark keeps working; its figures go to
+# ${PROJECT_BINARY_DIR}/bench/core.json. Longer runs: see README.
+add_test(NAME Bench.Core
+  COMMAND apvCoreBench --benchmark_min_time=0.05
+    --benchmark_out=${PROJECT_BINARY_DIR}/bench/core.json --benchmark_out_format=json)
+set_tests_properties(Bench.Core PROPERTIES LABELS bench TIMEOUT 600)

@@ -32,7 +32,8 @@ set(image_tests
 set(other_tests
   TestAdaptiveVolumeMapperVersusFixedPoint
   TestAdaptiveVolumeMapperOpenEXR
-  TestAdaptiveVolumeMapperBadInput)
+  TestAdaptiveVolumeMapperBadInput
+  TestAdaptiveVolumeMapperTableRebuild)
 
 set(sources)
 foreach(test IN LISTS image_tests other_tests)

@@ -13,10 +13,10 @@
 namespace
 {
 // Two renderers that discretise the same integral differently (fixed point
-// at 15 bits with a sample-and-hold classification, ours preintegrated)
-// differ by some 1e-2 on smooth scenes; a wrong opacity unit, colour
-// premultiplication or ray geometry gives 1e-1 or more.
-constexpr double MaximumRMSE = 0.03;
+// at 15 bits with sample-and-hold classification, ours preintegrated) were
+// measured 2.5e-3 to 3.6e-3 apart on these scenes; a wrong opacity unit,
+// colour premultiplication or ray geometry gives 1e-1 or more.
+constexpr double MaximumRMSE = 0.01;
 
 double Compare(const apvScenes::Scene& scene, int method)
 {

@@ -1,0 +1,111 @@
+#!/usr/bin/python3
+"""Frame time and accuracy of the mappers on one scene, measured, not asserted.
+
+Runs apvRenderVolume for
+  - vtkFixedPointVolumeRayCastMapper at a uniform step,
+  - our mapper with uniform sampling at the same step,
+  - our mapper with adaptive sampling (default tolerances, and a sweep),
+all at the same image size and thread count, and a fine uniform reference
+(step 1/8 voxel) of our mapper. Reports the median whole-frame time of
+--repeat frames and the RGB RMSE of each image against the reference, writes
+them as JSON and Markdown, and plots accuracy against time.
+
+  Testing/Bench/bench_frame_time.py --build build --scene cranium \
+      --file build/Data/cranium-int16-256x256x108.raw --out build/bench
+"""
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+
+
+def run(renderer, scene, file, out, size, threads, repeat, args):
+    cmd = [renderer, "--scene", scene, "--size", size, "--threads", str(threads),
+           "--repeat", str(repeat), "--output", out] + args
+    if file:
+        cmd += ["--file", file]
+    if not os.environ.get("DISPLAY"):
+        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24"] + cmd
+    text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    values = dict(re.findall(r"^([a-z-]+): (\S+)", text, re.M))
+    return {"command": " ".join(cmd), "seconds": float(values["render-seconds-median"]),
+            "samples": int(values.get("samples", 0)), "png": out + ".png"}
+
+
+def rmse(a, b):
+    import matplotlib.image as mpimg
+    import numpy as np
+    x = mpimg.imread(a)[..., :3].astype(np.float64)
+    y = mpimg.imread(b)[..., :3].astype(np.float64)
+    return float(np.sqrt(np.mean((x - y) ** 2)))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--build", default="build")
+    p.add_argument("--scene", default="cranium")
+    p.add_argument("--file", default="")
+    p.add_argument("--out", default="build/bench")
+    p.add_argument("--size", default="800x800")
+    p.add_argument("--threads", type=int, default=os.cpu_count())
+    p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--voxel", type=float, default=0.9570312, help="smallest voxel spacing")
+    p.add_argument("--quick", action="store_true", help="fewer configurations (for ctest)")
+    o = p.parse_args()
+    os.makedirs(o.out, exist_ok=True)
+    renderer = os.path.join(o.build, "bin", "apvRenderVolume")
+    step = 0.5 * o.voxel
+
+    def go(name, args, repeat=o.repeat):
+        r = run(renderer, o.scene, o.file, os.path.join(o.out, name), o.size, o.threads, repeat, args)
+        r["name"] = name
+        print(f"{name}: {r['seconds']:.3f} s", flush=True)
+        return r
+
+    reference = go("reference-uniform-0.125", ["--sampling", "uniform", "--sample-distance", str(0.125 * o.voxel)], 1)
+    results = [
+        go("fixedpoint-0.5", ["--mapper", "fixedpoint", "--sample-distance", str(step)]),
+        go("apv-uniform-0.5", ["--sampling", "uniform", "--sample-distance", str(step)]),
+        go("apv-adaptive-default", ["--sampling", "adaptive"]),
+    ]
+    if not o.quick:
+        for s in (0.25, 1.0, 2.0):
+            results.append(go(f"apv-uniform-{s}", ["--sampling", "uniform", "--sample-distance", str(s * o.voxel)]))
+        for r in (1 / 256, 1 / 16, 1 / 4):
+            results.append(go(f"apv-adaptive-range-{r:.4f}", ["--sampling", "adaptive", "--tolerance-range", str(r)]))
+    for r in results:
+        r["rmse"] = rmse(r["png"], reference["png"])
+    with open(os.path.join(o.out, "frame-time.json"), "w") as f:
+        json.dump({"scene": o.scene, "size": o.size, "threads": o.threads, "repeat": o.repeat,
+                   "reference": reference, "results": results}, f, indent=2)
+    lines = [f"Scene {o.scene}, {o.size} pixels, {o.threads} threads, median of {o.repeat} frames; "
+             f"RMSE of RGB in [0, 1] against our uniform render at 1/8 voxel.", "",
+             "| configuration | frame time (s) | samples | RMSE |", "| --- | ---: | ---: | ---: |"]
+    for r in results:
+        lines.append(f"| {r['name']} | {r['seconds']:.3f} | {r['samples'] or '-'} | {r['rmse']:.4f} |")
+    table = "\n".join(lines)
+    with open(os.path.join(o.out, "frame-time.md"), "w") as f:
+        f.write(table + "\n")
+    print(table)
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for r in results:
+            marker = "s" if r["name"].startswith("fixed") else ("o" if "uniform" in r["name"] else "^")
+            ax.scatter(r["seconds"], r["rmse"], marker=marker)
+            ax.annotate(r["name"], (r["seconds"], r["rmse"]), fontsize=7)
+        ax.set_xlabel("frame time (s)")
+        ax.set_ylabel("RMSE against fine reference")
+        ax.set_title(f"{o.scene}: accuracy against time ({o.threads} threads)")
+        fig.tight_layout()
+        fig.savefig(os.path.join(o.out, "frame-time.png"), dpi=110)
+    except ImportError:
+        print("matplotlib missing: no plot", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
