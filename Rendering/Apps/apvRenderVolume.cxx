@@ -8,7 +8,7 @@
 //                   [--threads N] [--repeat N] [--points N (ml)]
 //                   [--tolerance-depth VOXELS] [--tolerance-number N]
 //                   [--tolerance-range FRACTION] [--quantization paper|improved]
-//                   [--preintegration paper|accurate]
+//                   [--preintegration paper|accurate] [--patch-size CELLS]
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
@@ -55,6 +55,7 @@ struct Options
   double ToleranceRange = -1.0;
   std::string Quantization = "improved";
   std::string Preintegration = "accurate";
+  int PatchSize = 0; // 0: the mapper's default
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -118,6 +119,8 @@ Options Parse(int argc, char* argv[])
         o.Quantization = value();
       else if (a == "--preintegration")
         o.Preintegration = value();
+      else if (a == "--patch-size")
+        o.PatchSize = std::stoi(value());
       else
         Usage("unknown option " + a);
     }
@@ -161,6 +164,8 @@ int main(int argc, char* argv[])
         ours->SetToleranceDepth(options.ToleranceDepth);
       if (options.ToleranceNumber >= 1)
         ours->SetToleranceNumber(options.ToleranceNumber);
+      if (options.PatchSize > 0)
+        ours->SetPatchSize(options.PatchSize);
       if (options.ToleranceRange >= 0.0)
         ours->SetToleranceRange(options.ToleranceRange);
       ours->SetQuantizationMode(options.Quantization == "paper"

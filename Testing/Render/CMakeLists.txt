@@ -31,6 +31,7 @@ set(image_tests
   TestAdaptiveVolumeMapperCameraInside)
 set(other_tests
   TestAdaptiveVolumeMapperVersusFixedPoint
+  TestAdaptiveVolumeMapperAdaptiveVersusUniform
   TestAdaptiveVolumeMapperOpenEXR
   TestAdaptiveVolumeMapperBadInput
   TestAdaptiveVolumeMapperTableRebuild)
