@@ -1,0 +1,153 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "Compositor.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace apv
+{
+
+namespace
+{
+
+void CheckThreshold(double threshold)
+{
+  if (!(threshold > 0.0)) // also NaN
+  {
+    throw std::invalid_argument("Compositor: TerminationOpacity must be > 0");
+  }
+}
+
+// The loop shared by both methods; `classify` gives a segment's
+// premultiplied RGBA. Inlined per method, so the per-segment call is free.
+template <typename Classify>
+bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator& acc,
+  double threshold, const Classify& classify)
+{
+  if (acc.Terminated)
+  {
+    return true;
+  }
+  std::array<double, 4> c = acc.RGBA;
+  double firstHit = acc.FirstHitDepth;
+  std::size_t used = count;
+  bool terminated = false;
+  for (std::size_t k = 0; k + 1 < count; ++k)
+  {
+    const Sample& front = samples[k];
+    const Sample& back = samples[k + 1];
+    const double length = back.depth - front.depth;
+    // Non-finite depths give a non-finite or NaN length.
+    if (!(std::isfinite(front.value) && std::isfinite(back.value) && length > 0.0 &&
+          std::isfinite(length)))
+    {
+      continue;
+    }
+    double s[4];
+    classify(front.value, back.value, length, s);
+    if (!(s[3] > 0.0))
+    {
+      continue;
+    }
+    if (firstHit == std::numeric_limits<double>::infinity())
+    {
+      firstHit = front.depth;
+    }
+    const double t = 1.0 - c[3];
+    c[0] += t * s[0];
+    c[1] += t * s[1];
+    c[2] += t * s[2];
+    c[3] += t * s[3];
+    if (c[3] >= threshold)
+    {
+      terminated = true;
+      used = k + 2;
+      break;
+    }
+  }
+  acc.RGBA = c;
+  acc.FirstHitDepth = firstHit;
+  acc.SamplesUsed += used;
+  acc.Terminated = terminated;
+  return terminated;
+}
+
+} // namespace
+
+void CompositeBehind(RayAccumulator& front, const RayAccumulator& back)
+{
+  if (front.Terminated)
+  {
+    return;
+  }
+  const double t = 1.0 - front.RGBA[3];
+  for (int c = 0; c < 4; ++c)
+  {
+    front.RGBA[c] += t * back.RGBA[c];
+  }
+  if (front.FirstHitDepth == std::numeric_limits<double>::infinity())
+  {
+    front.FirstHitDepth = back.FirstHitDepth;
+  }
+  front.SamplesUsed += back.SamplesUsed;
+  // The back fragment reached the threshold on its own, so the sum has too.
+  front.Terminated = back.Terminated;
+}
+
+Compositor::Compositor(const PreintegrationTable& table, const CompositorSettings& settings)
+  : Method(CompositingMethod::Preintegrated)
+  , Settings(settings)
+  , Table(&table)
+{
+  if (!table.IsBuilt())
+  {
+    throw std::invalid_argument("Compositor: the preintegration table is not built");
+  }
+  CheckThreshold(settings.TerminationOpacity);
+}
+
+Compositor::Compositor(const TransferFunctionTable& tf, const CompositorSettings& settings)
+  : Method(CompositingMethod::PostClassification)
+  , Settings(settings)
+  , TF(&tf)
+{
+  if (tf.Size() < 2)
+  {
+    throw std::invalid_argument("Compositor: empty transfer function");
+  }
+  CheckThreshold(settings.TerminationOpacity);
+}
+
+bool Compositor::Composite(const Sample* samples, std::size_t count, RayAccumulator& acc) const
+{
+  const double threshold = this->Settings.TerminationOpacity;
+  if (this->Method == CompositingMethod::Preintegrated)
+  {
+    const PreintegrationTable& table = *this->Table;
+    return CompositeSegments(samples, count, acc, threshold,
+      [&table](double front, double back, double length, double* out)
+      {
+        const RGBA e = table.Lookup(front, back, length);
+        out[0] = e[0];
+        out[1] = e[1];
+        out[2] = e[2];
+        out[3] = e[3];
+      });
+  }
+  const TransferFunctionTable& tf = *this->TF;
+  const double invUnit = 1.0 / tf.GetUnitDistance();
+  return CompositeSegments(samples, count, acc, threshold,
+    [&tf, invUnit](double front, double, double length, double* out)
+    {
+      const double x = tf.FractionalIndex(front);
+      // log1p(-1) = -inf gives alpha = 1 for an opaque entry; length > 0 here.
+      const double alpha = -std::expm1(length * invUnit * std::log1p(-tf.OpacityAt(x)));
+      const std::array<double, 3> color = tf.ColorAt(x);
+      out[0] = color[0] * alpha;
+      out[1] = color[1] * alpha;
+      out[2] = color[2] * alpha;
+      out[3] = alpha;
+    });
+}
+
+} // namespace apv

@@ -1,0 +1,112 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @file Compositor.h
+ * @brief Front-to-back compositing of a ray's ordered sample packages, through
+ * the preintegration table or by uniform post-classification.
+ *
+ * This header belongs to the VTK-free core: plain C++ only.
+ */
+#ifndef apv_Compositor_h
+#define apv_Compositor_h
+
+#include "PreintegrationTable.h"
+#include "Sample.h"
+#include "TransferFunctionTable.h"
+
+#include <array>
+#include <cstddef>
+#include <limits>
+
+namespace apv
+{
+
+/// What one ray has accumulated so far, front to back.
+struct RayAccumulator
+{
+  /// Premultiplied red, green, blue and opacity.
+  std::array<double, 4> RGBA{ 0.0, 0.0, 0.0, 0.0 };
+  /// World depth of the front of the first segment with non-zero opacity;
+  /// +infinity while there is none.
+  double FirstHitDepth = std::numeric_limits<double>::infinity();
+  /// Samples the ray has consumed: every sample of each package composited
+  /// in full, and up to the back sample of the terminating segment. Gap
+  /// samples count; a terminated ray counts nothing more.
+  std::size_t SamplesUsed = 0;
+  /// Set once the opacity reached the termination threshold; from then on
+  /// compositing into this accumulator does nothing.
+  bool Terminated = false;
+};
+
+/// Puts a separately composited fragment `back` (say a reduced package of
+/// another process) behind `front`. Front-to-back compositing is
+/// associative, so this gives the same result as compositing the packages
+/// one after another, up to rounding (without early termination in between).
+void CompositeBehind(RayAccumulator& front, const RayAccumulator& back);
+
+enum class CompositingMethod
+{
+  /// Each segment between consecutive samples through the preintegration table.
+  Preintegrated,
+  /// Uniform post-classification, what VTK's ray casters do: each segment is
+  /// classified at its front sample with the transfer function interpolated
+  /// linearly (colour and opacity) at the fractional index, opacity
+  /// alpha = 1 - (1 - opacity(s))^(length / unitDistance), colour c(s) alpha.
+  PostClassification
+};
+
+struct CompositorSettings
+{
+  /// Early ray termination once the accumulated opacity reaches this. The
+  /// default 0.99 leaves at most 1% of the light behind, under 3 levels of an
+  /// 8-bit channel; VTK's fixed-point ray caster stops at about 0.992
+  /// (remaining opacity below 255/32767). Any value above 1 (or infinity)
+  /// disables termination. Must be > 0.
+  double TerminationOpacity = 0.99;
+};
+
+/**
+ * @class Compositor
+ * @brief Composites ordered sample packages (SampleList, one per patch) into
+ * a RayAccumulator.
+ *
+ * A package's segments are the intervals between consecutive samples; a
+ * segment with a non-finite endpoint value or depth, or a non-positive
+ * length, is empty (a gap). Packages are composited one after another into
+ * the same accumulator in depth order; no segment joins two packages (the
+ * exit of one patch is the entry of the next). Holds a reference to the
+ * table or transfer function, which must outlive it.
+ */
+class Compositor
+{
+public:
+  /// Preintegrated compositing. Throws std::invalid_argument if the table is
+  /// not built or the termination opacity is not > 0.
+  explicit Compositor(const PreintegrationTable& table, const CompositorSettings& settings = {});
+  /// Post-classification with this transfer function. Throws
+  /// std::invalid_argument for an empty transfer function or a termination
+  /// opacity that is not > 0.
+  explicit Compositor(const TransferFunctionTable& tf, const CompositorSettings& settings = {});
+  // The compositor keeps a reference: temporaries would dangle.
+  Compositor(PreintegrationTable&&, const CompositorSettings& = {}) = delete;
+  Compositor(TransferFunctionTable&&, const CompositorSettings& = {}) = delete;
+
+  CompositingMethod GetMethod() const { return this->Method; }
+  const CompositorSettings& GetSettings() const { return this->Settings; }
+
+  /// Composites one package behind what `acc` holds. Returns acc.Terminated.
+  bool Composite(const Sample* samples, std::size_t count, RayAccumulator& acc) const;
+  bool Composite(const SampleList& samples, RayAccumulator& acc) const
+  {
+    return this->Composite(samples.data(), samples.size(), acc);
+  }
+
+private:
+  CompositingMethod Method;
+  CompositorSettings Settings;
+  const PreintegrationTable* Table = nullptr;
+  const TransferFunctionTable* TF = nullptr;
+};
+
+} // namespace apv
+
+#endif

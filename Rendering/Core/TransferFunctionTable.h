@@ -1,0 +1,274 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @file TransferFunctionTable.h
+ * @brief A sampled colour and scalar-opacity transfer function, with VTK's
+ * meaning of opacity, as the preintegration table and the compositor use it.
+ *
+ * This header belongs to the VTK-free core: plain C++ only.
+ */
+#ifndef apv_TransferFunctionTable_h
+#define apv_TransferFunctionTable_h
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace apv
+{
+
+/**
+ * @class TransferFunctionTable
+ * @brief n >= 2 entries of colour and scalar opacity over a scalar range.
+ *
+ * Entry k sits at scalar s_k = scalarMin + k (scalarMax - scalarMin) / (n - 1).
+ * Its colour rgb_k is in [0, 1]^3; its opacity is VTK's scalar opacity, the
+ * opacity of a slab of thickness `unitDistance` (world units), in [0, 1].
+ *
+ * The continuous model used by preintegration: colour and extinction (not
+ * opacity) are piecewise linear in the scalar between entries, with
+ * extinction tau_k = -ln(1 - min(opacity_k, MaxOpacity)) / unitDistance per
+ * world unit. Interpolating extinction keeps the emission-absorption
+ * equation linear within a bin, which is what makes exact preintegration
+ * possible.
+ *
+ * A scalar s maps to the fractional index x = (s - min) / (max - min) (n - 1),
+ * clamped to [0, n - 1] (VTK clamps scalars to the table's range too), and to
+ * the quantised index round(x) (halves round up). A degenerate range
+ * (max == min) is accepted and acts as a step at min: s <= min maps to 0 and
+ * s > min to n - 1. A NaN scalar maps to index 0; callers treat non-finite
+ * scalars as gaps before they ask.
+ */
+class TransferFunctionTable
+{
+public:
+  /// Opacities are clamped to 1 - 2^-20 before taking the logarithm, so an
+  /// opaque entry has the finite extinction 20 ln 2 / unitDistance
+  /// (about 13.9 per unit distance). A slab of one unit distance of it then
+  /// transmits 2^-20 (about 1e-6), below the resolution of 16-bit images,
+  /// while the table and the compositor never see an infinity.
+  static constexpr double MaxOpacity = 1.0 - 0x1p-20;
+
+  /// An empty table (Size() == 0), useful only as a placeholder; building a
+  /// preintegration table from it throws.
+  TransferFunctionTable() = default;
+
+  /// Throws std::invalid_argument naming the problem when: the colour and
+  /// opacity tables differ in size, n < 2, a colour component or opacity is
+  /// not finite or outside [0, 1], the range is not finite or reversed, or
+  /// unitDistance is not finite and positive.
+  TransferFunctionTable(std::vector<std::array<double, 3>> colors, std::vector<double> opacities,
+    double scalarMin, double scalarMax, double unitDistance = 1.0)
+    : Colors(std::move(colors))
+    , Opacities(std::move(opacities))
+    , Min(scalarMin)
+    , Max(scalarMax)
+    , Unit(unitDistance)
+  {
+    const std::size_t n = this->Opacities.size();
+    if (this->Colors.size() != n)
+    {
+      throw std::invalid_argument("TransferFunctionTable: " + std::to_string(this->Colors.size()) +
+        " colours but " + std::to_string(n) + " opacities");
+    }
+    if (n < 2)
+    {
+      throw std::invalid_argument(
+        "TransferFunctionTable: needs at least 2 entries, got " + std::to_string(n));
+    }
+    if (!std::isfinite(scalarMin) || !std::isfinite(scalarMax))
+    {
+      throw std::invalid_argument("TransferFunctionTable: scalar range is not finite");
+    }
+    if (scalarMax < scalarMin)
+    {
+      throw std::invalid_argument("TransferFunctionTable: scalar range is reversed (max < min)");
+    }
+    if (!std::isfinite(unitDistance) || !(unitDistance > 0.0))
+    {
+      throw std::invalid_argument("TransferFunctionTable: unitDistance must be finite and > 0");
+    }
+    for (std::size_t k = 0; k < n; ++k)
+    {
+      for (double c : this->Colors[k])
+      {
+        if (!(c >= 0.0 && c <= 1.0)) // also rejects NaN
+        {
+          throw std::invalid_argument("TransferFunctionTable: colour of entry " +
+            std::to_string(k) + " is not finite in [0, 1]");
+        }
+      }
+      if (!(this->Opacities[k] >= 0.0 && this->Opacities[k] <= 1.0))
+      {
+        throw std::invalid_argument("TransferFunctionTable: opacity of entry " + std::to_string(k) +
+          " is not finite in [0, 1]");
+      }
+    }
+
+    // Halves on both sides so that ranges near the double limit (max - min
+    // overflowing) still give a finite scale.
+    this->HalfMin = 0.5 * scalarMin;
+    this->IndexScale = static_cast<double>(n - 1) / (0.5 * scalarMax - 0.5 * scalarMin);
+    if (!std::isfinite(this->IndexScale))
+    {
+      this->IndexScale = 0.0; // degenerate range: handled as a step in FractionalIndex
+    }
+    this->Top = static_cast<double>(n - 1);
+
+    this->Extinctions.resize(n);
+    for (std::size_t k = 0; k < n; ++k)
+    {
+      const double o = this->Opacities[k] < MaxOpacity ? this->Opacities[k] : MaxOpacity;
+      this->Extinctions[k] = -std::log1p(-o) / unitDistance;
+    }
+    // Prefix integrals of the piecewise-linear extinction in index units, so
+    // that the mean extinction over any index interval costs O(1).
+    this->Prefix.resize(n);
+    this->Prefix[0] = 0.0;
+    for (std::size_t k = 1; k < n; ++k)
+    {
+      this->Prefix[k] =
+        this->Prefix[k - 1] + 0.5 * (this->Extinctions[k - 1] + this->Extinctions[k]);
+    }
+  }
+
+  int Size() const { return static_cast<int>(this->Opacities.size()); }
+  double GetScalarMin() const { return this->Min; }
+  double GetScalarMax() const { return this->Max; }
+  double GetUnitDistance() const { return this->Unit; }
+
+  const std::array<double, 3>& Color(int k) const { return this->Colors[k]; }
+  /// The opacity as given (VTK's meaning, not clamped).
+  double Opacity(int k) const { return this->Opacities[k]; }
+  /// tau_k per world unit (from the clamped opacity).
+  double Extinction(int k) const { return this->Extinctions[k]; }
+
+  /// x in [0, n-1]; see the class documentation for clamping and NaN.
+  double FractionalIndex(double s) const
+  {
+    double x;
+    if (this->IndexScale > 0.0)
+    {
+      x = (0.5 * s - this->HalfMin) * this->IndexScale;
+    }
+    else
+    {
+      x = s > this->Min ? this->Top : 0.0;
+    }
+    // Written so that NaN ends at 0.
+    return x > 0.0 ? (x < this->Top ? x : this->Top) : 0.0;
+  }
+
+  /// round(x), halves up, in [0, n-1].
+  int QuantisedIndex(double s) const { return static_cast<int>(this->FractionalIndex(s) + 0.5); }
+
+  /// Colour interpolated linearly at fractional index x (clamped).
+  std::array<double, 3> ColorAt(double x) const
+  {
+    int k;
+    double f;
+    this->Split(x, k, f);
+    const auto& c0 = this->Colors[k];
+    const auto& c1 = this->Colors[k + 1];
+    return { c0[0] + f * (c1[0] - c0[0]), c0[1] + f * (c1[1] - c0[1]),
+      c0[2] + f * (c1[2] - c0[2]) };
+  }
+
+  /// Opacity interpolated linearly at fractional index x (VTK's
+  /// post-classification meaning).
+  double OpacityAt(double x) const
+  {
+    int k;
+    double f;
+    this->Split(x, k, f);
+    return this->Opacities[k] + f * (this->Opacities[k + 1] - this->Opacities[k]);
+  }
+
+  /// Extinction interpolated linearly at fractional index x.
+  double ExtinctionAt(double x) const
+  {
+    int k;
+    double f;
+    this->Split(x, k, f);
+    return this->Extinctions[k] + f * (this->Extinctions[k + 1] - this->Extinctions[k]);
+  }
+
+  /// Exact mean of the piecewise-linear extinction over the index interval
+  /// between x0 and x1 (either order), per world unit. O(1).
+  double MeanExtinction(double x0, double x1) const
+  {
+    if (x1 < x0)
+    {
+      std::swap(x0, x1);
+    }
+    int k0, k1;
+    double f0, f1;
+    this->Split(x0, k0, f0);
+    this->Split(x1, k1, f1);
+    if (k0 == k1)
+    {
+      // Same bin: the mean of a linear function is its midpoint value. This
+      // also avoids the cancellation of prefix differences for tiny spans.
+      const double f = 0.5 * (f0 + f1);
+      return this->Extinctions[k0] + f * (this->Extinctions[k0 + 1] - this->Extinctions[k0]);
+    }
+    return (this->IntegralTo(k1, f1) - this->IntegralTo(k0, f0)) / (x1 - x0);
+  }
+
+  /// Exact mean extinction between integer indices i and j (either order).
+  double MeanExtinction(int i, int j) const
+  {
+    if (i == j)
+    {
+      return this->Extinctions[i];
+    }
+    return (this->Prefix[j] - this->Prefix[i]) / static_cast<double>(j - i);
+  }
+
+  /// Exact equality of the contents (what a preintegration table depends on).
+  bool operator==(const TransferFunctionTable& o) const
+  {
+    return this->Min == o.Min && this->Max == o.Max && this->Unit == o.Unit &&
+      this->Opacities == o.Opacities && this->Colors == o.Colors;
+  }
+  bool operator!=(const TransferFunctionTable& o) const { return !(*this == o); }
+
+private:
+  // Bin k in [0, n-2] and offset f in [0, 1] of a fractional index.
+  void Split(double x, int& k, double& f) const
+  {
+    x = x > 0.0 ? (x < this->Top ? x : this->Top) : 0.0;
+    k = static_cast<int>(x);
+    if (k > this->Size() - 2)
+    {
+      k = this->Size() - 2;
+    }
+    f = x - k;
+  }
+
+  // Integral of the extinction from index 0 to index k + f.
+  double IntegralTo(int k, double f) const
+  {
+    const double t0 = this->Extinctions[k];
+    const double t1 = this->Extinctions[k + 1];
+    return this->Prefix[k] + f * (t0 + 0.5 * f * (t1 - t0));
+  }
+
+  std::vector<std::array<double, 3>> Colors;
+  std::vector<double> Opacities;
+  std::vector<double> Extinctions;
+  std::vector<double> Prefix;
+  double Min = 0.0;
+  double Max = 1.0;
+  double Unit = 1.0;
+  double HalfMin = 0.0;
+  double IndexScale = 0.0;
+  double Top = 0.0;
+};
+
+} // namespace apv
+
+#endif
