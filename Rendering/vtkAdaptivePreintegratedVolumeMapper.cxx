@@ -117,7 +117,8 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , DepthSlices(64)
   , QuantizationMode(IMPROVED_QUANTIZATION)
   , PreintegrationMode(ACCURATE_PREINTEGRATION)
-  , PatchSize(32)
+  , FractionalLookup(true)
+  , PatchSize(8)
   , EarlyTerminationOpacity(0.999)
   , NumberOfThreads(0)
   , LastNumberOfSamples(0)
@@ -375,8 +376,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   const bool improved = this->QuantizationMode == IMPROVED_QUANTIZATION;
   tableSettings.Quantizer = apv::DepthQuantizer(
     improved ? apv::DepthQuantizerMode::Improved : apv::DepthQuantizerMode::Paper, slices);
-  // The improved mode also looks the table up at the unquantised scalars.
-  tableSettings.FractionalIndex = improved;
+  tableSettings.FractionalIndex = improved && this->FractionalLookup;
   tableSettings.NormalisationLength = diagonal > 0.0 ? diagonal : 1.0;
   tableSettings.Integration = this->PreintegrationMode == PAPER_PREINTEGRATION
     ? apv::PreintegrationMode::PaperEq5
@@ -651,6 +651,7 @@ void vtkAdaptivePreintegratedVolumeMapper::PrintSelf(ostream& os, vtkIndent inde
      << (this->QuantizationMode == PAPER_QUANTIZATION ? "Paper" : "Improved") << "\n";
   os << indent << "PreintegrationMode: "
      << (this->PreintegrationMode == PAPER_PREINTEGRATION ? "Paper" : "Accurate") << "\n";
+  os << indent << "FractionalLookup: " << this->FractionalLookup << "\n";
   os << indent << "PatchSize: " << this->PatchSize << "\n";
   os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";

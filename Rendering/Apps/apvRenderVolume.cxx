@@ -9,6 +9,7 @@
 //                   [--tolerance-depth VOXELS] [--tolerance-number N]
 //                   [--tolerance-range FRACTION] [--quantization paper|improved]
 //                   [--preintegration paper|accurate] [--patch-size CELLS]
+//                   [--fractional-lookup 0|1]
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
@@ -55,7 +56,8 @@ struct Options
   double ToleranceRange = -1.0;
   std::string Quantization = "improved";
   std::string Preintegration = "accurate";
-  int PatchSize = 0; // 0: the mapper's default
+  int PatchSize = 0;         // 0: the mapper's default
+  int FractionalLookup = -1; // < 0: the mapper's default
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -121,6 +123,8 @@ Options Parse(int argc, char* argv[])
         o.Preintegration = value();
       else if (a == "--patch-size")
         o.PatchSize = std::stoi(value());
+      else if (a == "--fractional-lookup")
+        o.FractionalLookup = std::stoi(value());
       else
         Usage("unknown option " + a);
     }
@@ -164,6 +168,8 @@ int main(int argc, char* argv[])
         ours->SetToleranceDepth(options.ToleranceDepth);
       if (options.ToleranceNumber >= 1)
         ours->SetToleranceNumber(options.ToleranceNumber);
+      if (options.FractionalLookup >= 0)
+        ours->SetFractionalLookup(options.FractionalLookup != 0);
       if (options.PatchSize > 0)
         ours->SetPatchSize(options.PatchSize);
       if (options.ToleranceRange >= 0.0)
