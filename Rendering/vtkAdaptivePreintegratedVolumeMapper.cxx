@@ -109,6 +109,7 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
 //------------------------------------------------------------------------------
 vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   : SamplingMethod(ADAPTIVE_SAMPLING)
+  , CompositingMethod(PREINTEGRATED_COMPOSITING)
   , SampleDistance(0.0)
   , ToleranceDepth(4.0)
   , ToleranceNumber(8)
@@ -381,7 +382,8 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   tableSettings.Integration = this->PreintegrationMode == PAPER_PREINTEGRATION
     ? apv::PreintegrationMode::PaperEq5
     : apv::PreintegrationMode::Accurate;
-  if (!impl.Table.Matches(impl.TransferFunction, tableSettings))
+  const bool preintegrated = this->CompositingMethod == PREINTEGRATED_COMPOSITING;
+  if (preintegrated && !impl.Table.Matches(impl.TransferFunction, tableSettings))
   {
     vtkNew<vtkTimerLog> tableTimer;
     tableTimer->StartTimer();
@@ -462,7 +464,9 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     (impl.TransferFunction.GetScalarMax() - impl.TransferFunction.GetScalarMin());
   apv::CompositorSettings compositing;
   compositing.TerminationOpacity = this->EarlyTerminationOpacity;
-  const apv::Compositor compositor(impl.Table, compositing);
+  const apv::Compositor compositor = preintegrated
+    ? apv::Compositor(impl.Table, compositing)
+    : apv::Compositor(impl.TransferFunction, compositing);
 
   const int tilesX = (x1 - x0 + TileSize - 1) / TileSize;
   const int tilesY = (y1 - y0 + TileSize - 1) / TileSize;
@@ -640,6 +644,10 @@ void vtkAdaptivePreintegratedVolumeMapper::PrintSelf(ostream& os, vtkIndent inde
   this->Superclass::PrintSelf(os, indent);
   os << indent
      << "SamplingMethod: " << (this->SamplingMethod == ADAPTIVE_SAMPLING ? "Adaptive" : "Uniform")
+     << "\n";
+  os << indent << "CompositingMethod: "
+     << (this->CompositingMethod == PREINTEGRATED_COMPOSITING ? "Preintegrated"
+                                                              : "PostClassification")
      << "\n";
   os << indent << "SampleDistance: " << this->SampleDistance << "\n";
   os << indent << "ToleranceDepth: " << this->ToleranceDepth << "\n";

@@ -60,6 +60,21 @@ public:
     ACCURATE_PREINTEGRATION = 1 ///< the emission-absorption integral of a linear ramp
   };
 
+  enum CompositingMethods
+  {
+    PREINTEGRATED_COMPOSITING = 0,      ///< segments through the preintegration table
+    POST_CLASSIFICATION_COMPOSITING = 1 ///< VTK's ray casters: each segment classified at its front
+  };
+
+  ///@{
+  /// How segments between samples are composited (default
+  /// PREINTEGRATED_COMPOSITING). Post-classification (no table is built) is
+  /// the classic uniform ray caster, kept for comparison.
+  vtkSetClampMacro(
+    CompositingMethod, int, PREINTEGRATED_COMPOSITING, POST_CLASSIFICATION_COMPOSITING);
+  vtkGetMacro(CompositingMethod, int);
+  ///@}
+
   ///@{
   /// How sampling points are placed along the rays (default ADAPTIVE_SAMPLING).
   vtkSetClampMacro(SamplingMethod, int, ADAPTIVE_SAMPLING, UNIFORM_SAMPLING);
@@ -176,6 +191,7 @@ protected:
   ~vtkAdaptivePreintegratedVolumeMapper() override;
 
   int SamplingMethod;
+  int CompositingMethod;
   double SampleDistance;
   double ToleranceDepth;
   int ToleranceNumber;

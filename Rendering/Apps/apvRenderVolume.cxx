@@ -10,6 +10,7 @@
 //                   [--tolerance-range FRACTION] [--quantization paper|improved]
 //                   [--preintegration paper|accurate] [--patch-size CELLS]
 //                   [--fractional-lookup 0|1]
+//                   [--compositing preintegrated|post-classification]
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
@@ -58,6 +59,7 @@ struct Options
   std::string Preintegration = "accurate";
   int PatchSize = 0;         // 0: the mapper's default
   int FractionalLookup = -1; // < 0: the mapper's default
+  std::string Compositing = "preintegrated";
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -123,6 +125,8 @@ Options Parse(int argc, char* argv[])
         o.Preintegration = value();
       else if (a == "--patch-size")
         o.PatchSize = std::stoi(value());
+      else if (a == "--compositing")
+        o.Compositing = value();
       else if (a == "--fractional-lookup")
         o.FractionalLookup = std::stoi(value());
       else
@@ -137,6 +141,8 @@ Options Parse(int argc, char* argv[])
     Usage("--mapper is apv or fixedpoint, got '" + o.Mapper + "'");
   if (o.Sampling != "adaptive" && o.Sampling != "uniform")
     Usage("--sampling is adaptive or uniform, got '" + o.Sampling + "'");
+  if (o.Compositing != "preintegrated" && o.Compositing != "post-classification")
+    Usage("--compositing is preintegrated or post-classification, got '" + o.Compositing + "'");
   if (o.Quantization != "paper" && o.Quantization != "improved")
     Usage("--quantization is paper or improved, got '" + o.Quantization + "'");
   if (o.Preintegration != "paper" && o.Preintegration != "accurate")
@@ -168,6 +174,9 @@ int main(int argc, char* argv[])
         ours->SetToleranceDepth(options.ToleranceDepth);
       if (options.ToleranceNumber >= 1)
         ours->SetToleranceNumber(options.ToleranceNumber);
+      ours->SetCompositingMethod(options.Compositing == "preintegrated"
+          ? vtkAdaptivePreintegratedVolumeMapper::PREINTEGRATED_COMPOSITING
+          : vtkAdaptivePreintegratedVolumeMapper::POST_CLASSIFICATION_COMPOSITING);
       if (options.FractionalLookup >= 0)
         ours->SetFractionalLookup(options.FractionalLookup != 0);
       if (options.PatchSize > 0)
