@@ -42,7 +42,18 @@ if(APV_CORE_ONLY)
   return()
 endif()
 
-find_package(ParaView 5.11 REQUIRED)
+# Only the components used, so that ParaView's config looks for the external
+# packages of these modules alone (a plain find_package(ParaView) looks for
+# those of every module). ParaView: what the plugin links (RemotingCore) and
+# the client-server wrapping and XML tools paraview_add_plugin runs. VTK (the
+# one bundled with ParaView): the modules our modules, apps and tests use.
+find_package(ParaView 5.11 REQUIRED COMPONENTS
+  RemotingCore RemotingClientServerStream WrapClientServer ProcessXML)
+find_package(VTK 9.2 REQUIRED COMPONENTS
+  CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem
+  RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2
+  InteractionStyle IOImage IOLegacy TestingCore TestingRendering
+  PATHS "${ParaView_DIR}/vtk" NO_DEFAULT_PATH)
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(OpenEXR REQUIRED)
 

@@ -2,35 +2,47 @@
 # Installs the Debian 12 packages that building and testing this project need.
 # Idempotent: asks dpkg what is missing, runs `apt-get update` at most once,
 # and installs only the missing packages. Prints what it does.
+#
+# The top-level CMakeLists.txt asks ParaView and VTK for the components it
+# uses only (find_package(... COMPONENTS ...)); their CMake configs then look
+# for the external packages of those modules alone, not for those of every
+# ParaView/VTK module (Qt extras, HDF5, NetCDF, GDAL, FFmpeg, ... are no
+# longer needed for a build). Packages pulled in as dependencies (Eigen and
+# qttools5-dev-tools by paraview-dev, libgl-dev and libglu1-mesa-dev by
+# libglew-dev, libimath-dev by libopenexr-dev) are not listed.
 set -euo pipefail
 
 # What the project itself uses.
 project_packages=(
-  build-essential cmake ninja-build pkg-config git
-  paraview paraview-dev python3-paraview   # ParaView 5.11 with its VTK 9.2
-  libopenmpi-dev openmpi-bin                # MPI for the distributed mapper
-  libopenexr-dev                            # OpenEXR image output
-  googletest libgtest-dev libgmock-dev      # unit tests
-  libbenchmark-dev                          # micro benchmarks
-  xvfb xauth                                # an X server for rendering tests
-  zfp                                       # decodes the shared Open SciVis volumes
-  invesalius-examples                       # the CT of the default scene
+  build-essential cmake ninja-build pkg-config git   # build tools (git: check-format.sh)
+  paraview paraview-dev python3-paraview   # ParaView 5.11 with its VTK 9.2; pvbatch for tests
+  libopenmpi-dev openmpi-bin                # MPI for the distributed mapper; mpiexec for tests
+  libopenexr-dev                            # OpenEXR image output (OpenEXR::OpenEXR)
+  googletest libgtest-dev                   # unit tests (GTest::gtest_main; no gmock is used)
+  libbenchmark-dev                          # micro benchmarks (benchmark::benchmark_main)
+  xvfb xauth                                # an X server for rendering tests (xvfb-run)
+  invesalius-examples                       # the CT of the default scene (Cranium.inv3)
   clang-format                              # the formatting test
-  python3-numpy python3-matplotlib          # benchmark plots (ParaView's Python)
+  python3-numpy python3-matplotlib          # benchmark plots (Testing/Bench/bench_frame_time.py)
 )
 
-# What ParaView's CMake package configuration looks for when the project
-# calls find_package(ParaView): the development files of the libraries
-# Debian's ParaView/VTK were built against. Without them the configure fails.
+# Needed only because ParaView's/VTK's CMake configuration insists, not by
+# our code (which includes no GL, X11, Python or Qt header):
 paraview_config_packages=(
-  qtbase5-dev qttools5-dev libqt5svg5-dev libqt5x11extras5-dev
-  libqt5opengl5-dev qtxmlpatterns5-dev-tools libutfcpp-dev
-  libhdf5-openmpi-dev libogg-dev libtheora-dev libtiff-dev libpng-dev
-  libjpeg-dev libnetcdf-dev liblzma-dev liblz4-dev libglew-dev libgl2ps-dev
-  libgdal-dev libfreetype-dev libavcodec-dev libavformat-dev libavutil-dev
-  libswscale-dev libeigen3-dev libexpat1-dev libboost-dev
-  libdouble-conversion-dev libxml2-dev zlib1g-dev libx11-dev libgl-dev
-  libxt-dev
+  # VTK::RenderingOpenGL2 (apps, tests) has GLEW::GLEW and X11::X11 in its
+  # link interface; VTK's config requires find_package(X11) and GLEW.
+  libglew-dev libx11-dev
+  # ZLIB::ZLIB: find_dependency(ZLIB) of OpenEXR's config, and VTK::zlib.
+  zlib1g-dev
+  # VTK::Python (in every Debian ParaView) has Python3::Module in its link
+  # interface: FindPython3 Development.Module needs Python.h.
+  python3-dev
+  # Debian's ParaView has PARAVIEW_USE_QT=ON, so paraview_add_plugin builds
+  # the plugin's help from its XML: find_package(Qt5 COMPONENTS Help)
+  # (Qt5HelpConfig in qttools5-dev, which needs Qt5Core/Gui/Widgets/Sql of
+  # qtbase5-dev; qhelpgenerator) and the xmlpatterns tool. Not needed if
+  # paraview_plugin_build gets DISABLE_XML_DOCUMENTATION ON.
+  qtbase5-dev qttools5-dev qtxmlpatterns5-dev-tools
 )
 
 wanted=("${project_packages[@]}" "${paraview_config_packages[@]}")
