@@ -5,10 +5,11 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${APV_BUILD_DIR:-$root/build}
 bash "$root/scripts/setup.sh"
+mkdir -p "$build"
 echo "build: configuring $build"
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >"$build.configure.log" 2>&1 ||
-  { cat "$build.configure.log"; echo "build: configure failed"; exit 1; }
-echo "build: compiling (log: $build.build.log)"
-cmake --build "$build" --parallel "$(nproc)" >"$build.build.log" 2>&1 ||
-  { tail -50 "$build.build.log"; echo "build: compile failed"; exit 1; }
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >"$build/configure.log" 2>&1 ||
+  { cat "$build/configure.log"; echo "build: configure failed"; exit 1; }
+echo "build: compiling (log: $build/build.log)"
+cmake --build "$build" --parallel "$(nproc)" >"$build/build.log" 2>&1 ||
+  { tail -50 "$build/build.log"; echo "build: compile failed"; exit 1; }
 echo "build: done"
