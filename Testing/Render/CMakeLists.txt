@@ -34,7 +34,8 @@ set(other_tests
   TestAdaptiveVolumeMapperAdaptiveVersusUniform
   TestAdaptiveVolumeMapperOpenEXR
   TestAdaptiveVolumeMapperBadInput
-  TestAdaptiveVolumeMapperTableRebuild)
+  TestAdaptiveVolumeMapperTableRebuild
+  TestAdaptiveVolumeMapperHardCases)
 
 set(sources)
 foreach(test IN LISTS image_tests other_tests)
@@ -42,7 +43,7 @@ foreach(test IN LISTS image_tests other_tests)
 endforeach()
 create_test_sourcelist(driver apvRenderTests.cxx ${sources})
 add_executable(apvRenderTests ${driver})
-target_link_libraries(apvRenderTests PRIVATE apvScenes AdaptiveVolume::Rendering
+target_link_libraries(apvRenderTests PRIVATE apvScenes AdaptiveVolume::Rendering AdaptiveVolume::Filters
   VTK::TestingRendering VTK::TestingCore VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2
   VTK::IOImage VTK::InteractionStyle OpenEXR::OpenEXR apv_warnings)
 vtk_module_autoinit(TARGETS apvRenderTests MODULES

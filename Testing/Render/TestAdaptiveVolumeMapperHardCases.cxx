@@ -1,0 +1,147 @@
+// Numerically hard scenes through the whole mapper: NaN holes, values near
+// 1e30, a fully opaque step transfer function, a constant field, and a ray
+// grazing the volume's faces. The images must be finite, in [0, 1], and
+// show what they should.
+#include "TestUtilities.h"
+#include "vtkAdaptivePreintegratedVolumeMapper.h"
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkDoubleArray.h"
+#include "vtkFloatArray.h"
+#include "vtkMarschnerLobbSource.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkVolumeProperty.h"
+
+#include <cmath>
+#include <iostream>
+#include <limits>
+
+namespace
+{
+/// A 24^3 double field: the Marschner-Lobb signal times `scale`, with a NaN
+/// ball of radius 0.3 at the centre when `holes`.
+vtkSmartPointer<vtkImageData> MakeField(double scale, bool holes, bool constant)
+{
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  const int n = 24;
+  image->SetDimensions(n, n, n);
+  image->SetSpacing(2.0 / (n - 1), 2.0 / (n - 1), 2.0 / (n - 1));
+  image->SetOrigin(-1.0, -1.0, -1.0);
+  vtkNew<vtkDoubleArray> values;
+  values->SetName("values");
+  values->SetNumberOfTuples(image->GetNumberOfPoints());
+  for (vtkIdType id = 0; id < image->GetNumberOfPoints(); ++id)
+  {
+    double p[3];
+    image->GetPoint(id, p);
+    double v = constant ? 0.75 : vtkMarschnerLobbSource::Evaluate(p[0], p[1], p[2], 6.0, 0.25);
+    if (holes && p[0] * p[0] + p[1] * p[1] + p[2] * p[2] < 0.09)
+    {
+      v = std::numeric_limits<double>::quiet_NaN();
+    }
+    values->SetValue(id, v * scale);
+  }
+  image->GetPointData()->SetScalars(values);
+  return image;
+}
+
+vtkSmartPointer<vtkVolumeProperty> MakeProperty(double scale, bool opaqueStep)
+{
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(0.0, 0.2, 0.4, 1.0);
+  color->AddRGBPoint(scale, 1.0, 0.6, 0.2);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  if (opaqueStep)
+  {
+    opacity->AddPoint(0.0, 0.0);
+    opacity->AddPoint(0.5 * scale, 0.0);
+    opacity->AddPoint(0.5 * scale + 1e-9 * scale, 1.0);
+    opacity->AddPoint(scale, 1.0);
+  }
+  else
+  {
+    opacity->AddPoint(0.0, 0.0);
+    opacity->AddPoint(scale, 0.5);
+  }
+  auto property = vtkSmartPointer<vtkVolumeProperty>::New();
+  property->SetColor(color);
+  property->SetScalarOpacity(opacity);
+  property->SetScalarOpacityUnitDistance(0.1);
+  property->SetInterpolationTypeToLinear();
+  return property;
+}
+
+/// Renders and checks the float image; returns the number of visible pixels
+/// or -1 when a value is not finite or outside [0, 1].
+int RenderAndCheck(const char* name, vtkImageData* field, vtkVolumeProperty* property,
+  void (*adjust)(vtkCamera*) = nullptr)
+{
+  apvScenes::Scene scene;
+  scene.Image = field;
+  scene.Property = property;
+  vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+  apvTest::SceneWindow view(scene, mapper, 96, 96);
+  if (adjust)
+  {
+    adjust(view.Renderer->GetActiveCamera());
+    view.Renderer->ResetCameraClippingRange();
+  }
+  view.Window->Render();
+  vtkNew<vtkImageData> result;
+  if (!mapper->GetResultImage(result))
+  {
+    std::cerr << name << ": no image\n";
+    return -1;
+  }
+  auto* rgba = vtkFloatArray::SafeDownCast(result->GetPointData()->GetArray("RGBA"));
+  int visible = 0;
+  for (vtkIdType p = 0; p < rgba->GetNumberOfTuples(); ++p)
+  {
+    for (int c = 0; c < 4; ++c)
+    {
+      const float v = rgba->GetComponent(p, c);
+      if (!std::isfinite(v) || v < 0.0f || v > 1.0f + 1e-6f)
+      {
+        std::cerr << name << ": pixel " << p << " channel " << c << " is " << v << "\n";
+        return -1;
+      }
+    }
+    // Premultiplied: colour never exceeds opacity.
+    for (int c = 0; c < 3; ++c)
+    {
+      if (rgba->GetComponent(p, c) > rgba->GetComponent(p, 3) + 1e-5f)
+      {
+        std::cerr << name << ": pixel " << p << " is not premultiplied\n";
+        return -1;
+      }
+    }
+    visible += rgba->GetComponent(p, 3) > 0.01f ? 1 : 0;
+  }
+  std::cout << name << ": " << visible << " visible pixels, " << mapper->GetLastNumberOfSamples()
+            << " samples\n";
+  return visible;
+}
+}
+
+int TestAdaptiveVolumeMapperHardCases(int, char*[])
+{
+  bool ok = true;
+  ok &= RenderAndCheck("NaN holes", MakeField(1.0, true, false), MakeProperty(1.0, false)) > 100;
+  ok &= RenderAndCheck(
+          "values near 1e30", MakeField(1e30, true, false), MakeProperty(1e30, false)) > 100;
+  const int opaque =
+    RenderAndCheck("opaque step", MakeField(1.0, false, false), MakeProperty(1.0, true));
+  ok &= opaque > 100;
+  ok &=
+    RenderAndCheck("constant field", MakeField(1.0, false, true), MakeProperty(1.0, false)) > 100;
+  // Looking exactly along a face: rays graze the boundary planes.
+  ok &= RenderAndCheck("grazing", MakeField(1.0, false, false), MakeProperty(1.0, false),
+          [](vtkCamera* camera)
+          {
+            camera->SetFocalPoint(0.0, 1.0, 1.0);
+            camera->SetPosition(0.0, 1.0, 6.0);
+            camera->SetViewUp(0.0, 1.0, 0.0);
+          }) >= 0;
+  return ok ? 0 : 1;
+}
