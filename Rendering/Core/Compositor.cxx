@@ -32,14 +32,19 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
   double firstHit = acc.FirstHitDepth;
   std::size_t used = count;
   bool terminated = false;
+  // Each sample's value is tested once, as the back of one segment, and
+  // carried over as the front of the next.
+  bool frontFinite = count > 0 && std::isfinite(samples[0].value);
   for (std::size_t k = 0; k + 1 < count; ++k)
   {
     const Sample& front = samples[k];
     const Sample& back = samples[k + 1];
     const double length = back.depth - front.depth;
+    const bool backFinite = std::isfinite(back.value);
     // Non-finite depths give a non-finite or NaN length.
-    if (!(std::isfinite(front.value) && std::isfinite(back.value) && length > 0.0 &&
-          std::isfinite(length)))
+    const bool segment = frontFinite & backFinite & (length > 0.0) & std::isfinite(length);
+    frontFinite = backFinite;
+    if (!segment)
     {
       continue;
     }

@@ -399,26 +399,26 @@ public:
       return;
     }
 
-    const Cubic c = RayCellCubicU(v, p0, dp);
-    if (this->State != Valid)
-    {
-      if (this->State == Gap)
-      {
-        this->W.PutGap(this->GapStart, ta);
-      }
-      this->W.Put(ta, c.c0);
-      this->TS = ta;
-      this->VS = c.c0;
-      this->N = 0;
-      this->D = 0;
-      this->State = Valid;
-    }
-
     // A balanced tree rather than a running min/max: independent operations.
     const double lo = std::min(std::min(std::min(v[0], v[1]), std::min(v[2], v[3])),
       std::min(std::min(v[4], v[5]), std::min(v[6], v[7])));
     const double hi = std::max(std::max(std::max(v[0], v[1]), std::max(v[2], v[3])),
       std::max(std::max(v[4], v[5]), std::max(v[6], v[7])));
+
+    // A constant cell (all vertex values equal, common in CT air): the
+    // general path below would find c1 = c2 = c3 = 0 (of either sign),
+    // noise 0, no extremal point and one constant interval ending at c0,
+    // which is v[0] + (+-0), i.e. v[0] itself unless v[0] is -0.0 (left to
+    // the general path). So the same samples, without the cubic.
+    if (lo == hi && (v[0] != 0.0 || !std::signbit(v[0])))
+    {
+      this->StartRun(ta, v[0]);
+      this->Interval(tb, v[0], 0, false);
+      return;
+    }
+
+    const Cubic c = RayCellCubicU(v, p0, dp);
+    this->StartRun(ta, c.c0);
     const double noise = kFlatNoise * (hi - lo);
 
     // Monotonicity is decided on q(u) = s(u) - c0, which carries no offset,
@@ -475,6 +475,25 @@ private:
     Valid,
     Gap
   };
+
+  // The first valid piece after the patch entry or a gap starts a run at
+  // (ta, value).
+  void StartRun(double ta, double value)
+  {
+    if (this->State != Valid)
+    {
+      if (this->State == Gap)
+      {
+        this->W.PutGap(this->GapStart, ta);
+      }
+      this->W.Put(ta, value);
+      this->TS = ta;
+      this->VS = value;
+      this->N = 0;
+      this->D = 0;
+      this->State = Valid;
+    }
+  }
 
   // Written as selects rather than branches (see SampleWriter).
   void Interval(double tQ, double vQ, int dir, bool forced)

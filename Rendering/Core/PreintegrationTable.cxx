@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <new>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -356,6 +357,19 @@ inline F4 Splat(float x)
 {
   return { _mm_set1_ps(x) };
 }
+// (r/a, g/a, b/a, 1) for an entry (r, g, b, a) with a > 0, else 0.
+inline F4 ChromaOf(F4 e)
+{
+  const __m128 a = _mm_shuffle_ps(e.V, e.V, _MM_SHUFFLE(3, 3, 3, 3));
+  const __m128 ok = _mm_cmpgt_ps(a, _mm_setzero_ps());
+  return { _mm_and_ps(
+    ok, _mm_div_ps(e.V, _mm_or_ps(_mm_and_ps(ok, a), _mm_andnot_ps(ok, _mm_set1_ps(1.0f))))) };
+}
+// Non-temporal store of 16 bytes (p aligned to 16).
+inline void StreamStore(float* p, F4 a)
+{
+  _mm_stream_ps(p, a.V);
+}
 #else
 struct F4
 {
@@ -392,6 +406,19 @@ inline F4 Splat(float x)
 {
   return { { x, x, x, x } };
 }
+inline F4 ChromaOf(F4 e)
+{
+  const float a = e.V[3];
+  if (!(a > 0.0f))
+  {
+    return { { 0.0f, 0.0f, 0.0f, 0.0f } };
+  }
+  return { { e.V[0] / a, e.V[1] / a, e.V[2] / a, a / a } };
+}
+inline void StreamStore(float* p, F4 a)
+{
+  Store(p, a);
+}
 #endif
 
 // Windows are computed and written Batch values of d at a time. Computing:
@@ -403,13 +430,14 @@ constexpr int Batch = 4;
 
 struct Scratch
 {
-  explicit Scratch(int n)
+  Scratch(int n, bool chroma)
     : N(n)
     , Elements(static_cast<std::size_t>(Batch) * n)
     , Suffix(static_cast<std::size_t>(Batch) * n)
     , Forward(static_cast<std::size_t>(Batch) * n)
     , Backward(static_cast<std::size_t>(Batch) * n)
-    , Staging(static_cast<std::size_t>(n) * n * 4)
+    , Staging(static_cast<std::size_t>(n) * n * 4 * (chroma ? 4 : 1))
+    , ChromaRows(chroma ? static_cast<std::size_t>(n) * 16 : 0)
   {
   }
   Element* ElementsOf(int slot)
@@ -427,7 +455,11 @@ struct Scratch
   std::vector<RGBA> Backward;
   // The slice being built: it stays in this core's cache while the windows
   // are scattered into it, and goes to the table in one streaming copy.
+  // With the chroma table (improved mode), the 4 slices of a chroma block,
+  // one after the other.
   std::vector<float> Staging;
+  // One row of chroma per slot of a block (FillChroma).
+  std::vector<float> ChromaRows;
 };
 
 // For every slot of the batch (d = d0 + slot, window length w = d + extra,
@@ -589,15 +621,16 @@ struct BuildContext
   const BinConstants* Bins;
   const std::array<float, 4>* Colors; // rgb_k, 0
   int N;
+  int Q;
   float* Data;
+  float* Chroma; // null unless the improved mode
 };
 
-void FillSlice(const BuildContext& ctx, Scratch& sc, int r)
+void FillSlice(const BuildContext& ctx, Scratch& sc, int r, float* slice)
 {
   const TransferFunctionTable& tf = *ctx.TF;
   const int n = ctx.N;
   const double length = ctx.Settings->Quantizer.SliceDepth(r) * ctx.Settings->NormalisationLength;
-  float* slice = sc.Staging.data();
 
   // i = j: a constant scalar over the whole length, the same in both modes.
   for (int i = 0; i < n; ++i)
@@ -707,14 +740,113 @@ void StreamCopy(float* dst, const float* src, std::size_t count)
   std::memcpy(dst, src, count * sizeof(float));
 }
 
-void BuildSlice(const BuildContext& ctx, Scratch& sc, int r)
+// Slice r into staging slot `slot`, then to the table.
+void BuildSlice(const BuildContext& ctx, Scratch& sc, int r, int slot = 0)
 {
-  FillSlice(ctx, sc, r);
   const std::size_t count = static_cast<std::size_t>(ctx.N) * ctx.N * 4;
-  StreamCopy(ctx.Data + count * r, sc.Staging.data(), count);
+  float* slice = sc.Staging.data() + count * slot;
+  FillSlice(ctx, sc, r, slice);
+  StreamCopy(ctx.Data + count * r, slice, count);
+}
+
+constexpr int kChromaBlock = 4;
+
+// The chroma of `count` consecutive entries (r, g, b, a) of `in` to `out`:
+// (r, g, b) / a and weight 1, or (0, 0, 0, 0) for a transparent entry. With
+// SSE, one division gives the reciprocal opacities of four entries (the
+// chroma is then within an ulp of the quotient); the weight is exact.
+void ChromaRow(const float* in, int count, float* out)
+{
+  int j = 0;
+#if defined(__SSE2__) || defined(_M_X64)
+  const __m128 one = _mm_set1_ps(1.0f);
+  const __m128 rgb = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0));
+  for (; j + 4 <= count; j += 4)
+  {
+    const __m128 e0 = _mm_loadu_ps(in + 4 * j);
+    const __m128 e1 = _mm_loadu_ps(in + 4 * j + 4);
+    const __m128 e2 = _mm_loadu_ps(in + 4 * j + 8);
+    const __m128 e3 = _mm_loadu_ps(in + 4 * j + 12);
+    const __m128 a = _mm_movehl_ps(_mm_unpackhi_ps(e2, e3), _mm_unpackhi_ps(e0, e1)); // a0 a1 a2 a3
+    const __m128 ok = _mm_cmpgt_ps(a, _mm_setzero_ps());
+    const __m128 inv =
+      _mm_and_ps(ok, _mm_div_ps(one, _mm_or_ps(_mm_and_ps(ok, a), _mm_andnot_ps(ok, one))));
+    const __m128 w = _mm_and_ps(ok, one);
+    const __m128 e[4] = { e0, e1, e2, e3 };
+    const __m128 invs[4] = { _mm_shuffle_ps(inv, inv, _MM_SHUFFLE(0, 0, 0, 0)),
+      _mm_shuffle_ps(inv, inv, _MM_SHUFFLE(1, 1, 1, 1)),
+      _mm_shuffle_ps(inv, inv, _MM_SHUFFLE(2, 2, 2, 2)),
+      _mm_shuffle_ps(inv, inv, _MM_SHUFFLE(3, 3, 3, 3)) };
+    const __m128 ws[4] = { _mm_shuffle_ps(w, w, _MM_SHUFFLE(0, 0, 0, 0)),
+      _mm_shuffle_ps(w, w, _MM_SHUFFLE(1, 1, 1, 1)), _mm_shuffle_ps(w, w, _MM_SHUFFLE(2, 2, 2, 2)),
+      _mm_shuffle_ps(w, w, _MM_SHUFFLE(3, 3, 3, 3)) };
+    for (int q = 0; q < 4; ++q)
+    {
+      _mm_storeu_ps(out + 4 * (j + q),
+        _mm_or_ps(_mm_and_ps(rgb, _mm_mul_ps(e[q], invs[q])), _mm_andnot_ps(rgb, ws[q])));
+    }
+  }
+#endif
+  for (; j < count; ++j)
+  {
+    Store(out + 4 * j, ChromaOf(Load(in + 4 * j)));
+  }
+}
+
+// The chroma block of the `count` slices in the staging slots, streamed to
+// `out`: per entry and slot the chroma and weight (ChromaRow), the colour
+// itself (weight 1) on the diagonal, (0, 0, 0, 0) for the slots past the
+// last slice. Row by row: the row's chroma of every slot in a small buffer
+// (in L1), then each 64-byte line of the block written once.
+void FillChroma(const BuildContext& ctx, Scratch& sc, int count, float* out)
+{
+  const int n = ctx.N;
+  const std::size_t stride = static_cast<std::size_t>(n) * n * 4;
+  const float* in = sc.Staging.data();
+  float* rows = sc.ChromaRows.data(); // [slot][j][rgbw]
+  std::fill(rows, rows + static_cast<std::size_t>(kChromaBlock) * n * 4, 0.0f);
+  for (int i = 0; i < n; ++i)
+  {
+    const std::size_t row = static_cast<std::size_t>(i) * n;
+    for (int slot = 0; slot < count; ++slot)
+    {
+      float* r = rows + static_cast<std::size_t>(slot) * n * 4;
+      ChromaRow(in + stride * slot + 4 * row, n, r);
+      Store(r + 4 * i, Set(ctx.Colors[i][0], ctx.Colors[i][1], ctx.Colors[i][2], 1.0f));
+    }
+    float* line = out + 16 * row;
+    for (int j = 0; j < n; ++j)
+    {
+      for (int slot = 0; slot < kChromaBlock; ++slot)
+      {
+        StreamStore(
+          line + 16 * j + 4 * slot, Load(rows + (static_cast<std::size_t>(slot) * n + j) * 4));
+      }
+    }
+  }
+}
+
+// Slices 4 b .. 4 b + 3 (those that exist) and their chroma block.
+void BuildBlock(const BuildContext& ctx, Scratch& sc, int b)
+{
+  const int r0 = kChromaBlock * b;
+  const int r1 = std::min(ctx.Q, r0 + kChromaBlock);
+  for (int r = r0; r < r1; ++r)
+  {
+    BuildSlice(ctx, sc, r, r - r0);
+  }
+  FillChroma(ctx, sc, r1 - r0, ctx.Chroma + static_cast<std::size_t>(ctx.N) * ctx.N * 16 * b);
+#if defined(__SSE2__) || defined(_M_X64)
+  _mm_sfence();
+#endif
 }
 
 } // namespace
+
+void PreintegrationTable::AlignedDelete::operator()(float* p) const
+{
+  ::operator delete[](p, std::align_val_t(64));
+}
 
 void PreintegrationTable::Build(
   const TransferFunctionTable& tf, const PreintegrationSettings& settings, int numThreads)
@@ -737,6 +869,22 @@ void PreintegrationTable::Build(
     this->Data.reset(new float[size]);
     this->Size = size;
   }
+  const bool improved = settings.Quantizer.GetMode() == DepthQuantizerMode::Improved;
+  static_assert(kChromaBlock == ChromaBlock, "one chroma block layout");
+  const int blocks = (q + ChromaBlock - 1) / ChromaBlock;
+  const std::size_t chromaSize =
+    improved ? static_cast<std::size_t>(blocks) * n * n * ChromaBlock * 4 : 0;
+  if (chromaSize != this->ChromaSize)
+  {
+    this->Chroma.reset();
+    this->ChromaSize = 0;
+    if (chromaSize > 0)
+    {
+      this->Chroma.reset(
+        static_cast<float*>(::operator new[](chromaSize * sizeof(float), std::align_val_t(64))));
+      this->ChromaSize = chromaSize;
+    }
+  }
   // Recorded before filling: should a thread fail the table is unusable anyway.
   this->TF = tf;
   this->Settings = settings;
@@ -748,7 +896,7 @@ void PreintegrationTable::Build(
   {
     numThreads = static_cast<int>(std::thread::hardware_concurrency());
   }
-  numThreads = std::max(1, std::min(numThreads, q));
+  numThreads = std::max(1, std::min(numThreads, improved ? blocks : q));
 
   std::vector<BinConstants> bins(n - 1);
   for (int k = 0; k + 1 < n; ++k)
@@ -763,24 +911,34 @@ void PreintegrationTable::Build(
       0.0f };
   }
   BuildContext ctx{ &this->TF, &this->Settings, &GetPhiTable(), &GetSeriesCoefficients(),
-    bins.data(), colors.data(), n, this->Data.get() };
+    bins.data(), colors.data(), n, q, this->Data.get(), this->Chroma.get() };
   // Scratch allocated here so that no allocation can throw inside a thread.
   std::vector<Scratch> scratch;
   scratch.reserve(numThreads);
   for (int t = 0; t < numThreads; ++t)
   {
-    scratch.emplace_back(n);
+    scratch.emplace_back(n, improved);
   }
   // Slices handed out one at a time. The paper gives each process a
   // contiguous range so that one MPI_Bcast per process shares it; threads
   // share the table anyway, and thick slices (more closed-form bins) cost
   // more than thin ones (more series bins), so dynamic hand-out balances.
+  // The improved mode hands out blocks of ChromaBlock slices, which also
+  // give one block of the chroma table.
   std::atomic<int> next{ 0 };
-  auto work = [&ctx, &scratch, &next, q](int t)
+  const int items = improved ? blocks : q;
+  auto work = [&ctx, &scratch, &next, items, improved](int t)
   {
-    for (int r = next.fetch_add(1); r < q; r = next.fetch_add(1))
+    for (int k = next.fetch_add(1); k < items; k = next.fetch_add(1))
     {
-      BuildSlice(ctx, scratch[t], r);
+      if (improved)
+      {
+        BuildBlock(ctx, scratch[t], k);
+      }
+      else
+      {
+        BuildSlice(ctx, scratch[t], k);
+      }
     }
   };
   std::vector<std::thread> threads;
@@ -801,6 +959,8 @@ void PreintegrationTable::Build(
     }
     this->Data.reset();
     this->Size = 0;
+    this->Chroma.reset();
+    this->ChromaSize = 0;
     throw;
   }
   work(0);

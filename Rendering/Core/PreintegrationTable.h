@@ -86,6 +86,11 @@ using RGBA = std::array<float, 4>;
  * stay stable. The paper mode uses the same machinery on windows of d + 1
  * entries. Slices are handed to std::threads one at a time; each slice is
  * independent and contiguous, as in the paper's MPI version.
+ *
+ * The improved depth mode also keeps, built in the same pass (blocks of 4
+ * slices per thread), a chroma table of the same size (another 64 MiB for
+ * 64 x 256 x 256): what its lookup blends, already divided by the opacity
+ * and laid out so that one lookup reads few cache lines (see ChromaEntry).
  */
 class PreintegrationTable
 {
@@ -152,128 +157,127 @@ public:
     }
 
     const DepthQuantizer::Blend blend = quantizer.Interpolate(depth);
+    const float w1 = static_cast<float>(blend.Weight1);
+    const float w0 = 1.0f - w1;
     double tauBar;
-    std::array<double, 3> chroma;
+    float sum[4];
     if (!this->Settings.FractionalIndex)
     {
       const int i = this->TF.QuantisedIndex(front);
       const int j = this->TF.QuantisedIndex(back);
       tauBar = this->TF.MeanExtinction(i, j);
-      chroma = this->Chroma(blend, i, j);
-    }
-    else
-    {
-      const double xf = this->TF.FractionalIndex(front);
-      const double xb = this->TF.FractionalIndex(back);
-      tauBar = this->TF.MeanExtinction(xf, xb);
-      chroma = this->ChromaFractional(blend, xf, xb);
-    }
-    const double alpha = -std::expm1(-lengthWorld * tauBar);
-    return { static_cast<float>(alpha * chroma[0]), static_cast<float>(alpha * chroma[1]),
-      static_cast<float>(alpha * chroma[2]), static_cast<float>(alpha) };
-  }
-
-private:
-  // The chroma of an entry is its premultiplied colour / opacity, the
-  // opacity-weighted mean colour of the segment. On the diagonal it is the
-  // entry's colour exactly, whatever the opacity. Off the diagonal a
-  // transparent entry has none (its segment has no extinction at all) and is
-  // left out of the interpolation, whose weights are renormalised.
-  struct ChromaSum
-  {
-    std::array<double, 3> C{ 0.0, 0.0, 0.0 };
-    double Weight = 0.0;
-    std::array<double, 3> Mean() const
-    {
-      if (!(this->Weight > 0.0))
+      const double alpha = OpacityOf(lengthWorld * tauBar);
+      if (i == j)
       {
-        return { 0.0, 0.0, 0.0 };
+        // The diagonal's chroma is the entry's colour exactly.
+        const std::array<double, 3>& c = this->TF.Color(i);
+        return { static_cast<float>(alpha * c[0]), static_cast<float>(alpha * c[1]),
+          static_cast<float>(alpha * c[2]), static_cast<float>(alpha) };
       }
-      const double s = 1.0 / this->Weight;
-      return { s * this->C[0], s * this->C[1], s * this->C[2] };
+      const float* e0 = this->ChromaEntry(blend.Slice0, i, j);
+      const float* e1 = this->ChromaEntry(blend.Slice1, i, j);
+      for (int c = 0; c < 4; ++c)
+      {
+        sum[c] = w0 * e0[c] + w1 * e1[c];
+      }
+      return FromChroma(alpha, sum);
     }
-  };
 
-  void AddChroma(int r, int i, int j, double weight, ChromaSum& sum) const
-  {
-    if (i == j)
-    {
-      const std::array<double, 3>& c = this->TF.Color(i);
-      sum.C[0] += weight * c[0];
-      sum.C[1] += weight * c[1];
-      sum.C[2] += weight * c[2];
-      sum.Weight += weight;
-      return;
-    }
-    const float* e = this->GetSlice(r) + (static_cast<std::size_t>(i) * this->N + j) * 4;
-    if (e[3] > 0.0f)
-    {
-      const double s = weight / e[3];
-      sum.C[0] += s * e[0];
-      sum.C[1] += s * e[1];
-      sum.C[2] += s * e[2];
-      sum.Weight += weight;
-    }
-  }
-
-  std::array<double, 3> Chroma(const DepthQuantizer::Blend& blend, int i, int j) const
-  {
-    if (i == j)
-    {
-      return this->TF.Color(i);
-    }
-    ChromaSum sum;
-    this->AddChroma(blend.Slice0, i, j, 1.0 - blend.Weight1, sum);
-    if (blend.Weight1 > 0.0)
-    {
-      this->AddChroma(blend.Slice1, i, j, blend.Weight1, sum);
-    }
-    return sum.Mean();
-  }
-
-  // Bilinear in (front index, back - front): a constant segment (xb == xf)
-  // then only uses diagonal entries and gets exactly the colour interpolated
-  // at xf, and the result is continuous in both endpoints.
-  std::array<double, 3> ChromaFractional(
-    const DepthQuantizer::Blend& blend, double xf, double xb) const
-  {
+    const double xf = this->TF.FractionalIndex(front);
+    const double xb = this->TF.FractionalIndex(back);
+    tauBar = this->TF.MeanExtinction(xf, xb);
+    // Bilinear in (front index, back - front): a constant segment (xb == xf)
+    // then only uses diagonal entries and gets exactly the colour
+    // interpolated at xf, and the result is continuous in both endpoints.
     int i0 = static_cast<int>(xf);
     if (i0 > this->N - 2)
     {
       i0 = this->N - 2;
     }
-    const double fi = xf - i0;
     const double delta = xb - xf;
     const double d0 = std::floor(delta);
-    const double fd = delta - d0;
+    const float fi = static_cast<float>(xf - i0);
+    const float fd = static_cast<float>(delta - d0);
     const int d = static_cast<int>(d0);
-    ChromaSum sum;
+    const int last = this->N - 1;
+    auto clampJ = [last](int j) { return j < 0 ? 0 : (j > last ? last : j); };
+    // Rows i0 and i0 + 1, back indices i + d and i + d + 1 (clamped). Entries
+    // of weight 0 add nothing; transparent ones carry weight 0 in the table.
+    const int j00 = clampJ(i0 + d);
+    const int j01 = clampJ(i0 + d + 1);
+    const int j10 = clampJ(i0 + d + 1);
+    const int j11 = clampJ(i0 + d + 2);
+    const float wa[2] = { 1.0f - fi, fi };
+    const float wb[2] = { 1.0f - fd, fd };
+    const float ww[4] = { wa[0] * wb[0], wa[0] * wb[1], wa[1] * wb[0], wa[1] * wb[1] };
+    const float* p[2][4];
+    const int rs[2] = { blend.Slice0, blend.Slice1 };
     for (int s = 0; s < 2; ++s)
     {
-      const double ws = s == 0 ? 1.0 - blend.Weight1 : blend.Weight1;
-      if (ws == 0.0)
-      {
-        continue;
-      }
-      const int r = s == 0 ? blend.Slice0 : blend.Slice1;
-      for (int a = 0; a < 2; ++a)
-      {
-        const double wa = ws * (a == 0 ? 1.0 - fi : fi);
-        for (int b = 0; b < 2; ++b)
-        {
-          const double w = wa * (b == 0 ? 1.0 - fd : fd);
-          if (w == 0.0)
-          {
-            continue;
-          }
-          int j = i0 + a + d + b;
-          j = j < 0 ? 0 : (j > this->N - 1 ? this->N - 1 : j);
-          this->AddChroma(r, i0 + a, j, w, sum);
-        }
-      }
+      p[s][0] = this->ChromaEntry(rs[s], i0, j00);
+      p[s][1] = this->ChromaEntry(rs[s], i0, j01);
+      p[s][2] = this->ChromaEntry(rs[s], i0 + 1, j10);
+      p[s][3] = this->ChromaEntry(rs[s], i0 + 1, j11);
     }
-    return sum.Mean();
+    for (int c = 0; c < 4; ++c)
+    {
+      float s0 = 0.0f;
+      float s1 = 0.0f;
+      for (int k = 0; k < 4; ++k)
+      {
+        s0 += ww[k] * p[0][k][c];
+        s1 += ww[k] * p[1][k][c];
+      }
+      sum[c] = w0 * s0 + w1 * s1;
+    }
+    return FromChroma(OpacityOf(lengthWorld * tauBar), sum);
   }
+
+private:
+  // 1 - exp(-x) for an optical depth x >= 0. Below 1e-3 the series (relative
+  // error x^3 / 24 < 5e-11, far below float) keeps thin segments exact and
+  // is cheaper than expm1; above, 1 - exp(-x) loses at most eps / x.
+  static double OpacityOf(double x)
+  {
+    return x < 1e-3 ? x * (1.0 - 0.5 * x * (1.0 - x * (1.0 / 3.0))) : 1.0 - std::exp(-x);
+  }
+
+  // The premultiplied RGBA of opacity alpha and the chroma sum (weighted
+  // chroma, total weight in lane 3). No weight: no chroma (all the
+  // interpolated entries are transparent).
+  static RGBA FromChroma(double alpha, const float* sum)
+  {
+    if (!(sum[3] > 0.0f))
+    {
+      return { 0.0f, 0.0f, 0.0f, static_cast<float>(alpha) };
+    }
+    const double s = alpha / sum[3];
+    return { static_cast<float>(s * sum[0]), static_cast<float>(s * sum[1]),
+      static_cast<float>(s * sum[2]), static_cast<float>(alpha) };
+  }
+
+  // The improved mode's chroma table, built with the entries: per entry the
+  // chroma (premultiplied colour / opacity, the opacity-weighted mean colour
+  // of the segment) and its weight, 1 or 0. On the diagonal the chroma is
+  // the entry's colour exactly, whatever the opacity. Off the diagonal a
+  // transparent entry has none (its segment has no extinction at all) and
+  // is stored as (0, 0, 0, 0), which leaves it out of the interpolation, whose
+  // weights are renormalised. Layout: blocks of ChromaBlock consecutive
+  // slices, [block][i][j][slice in block][rgbw], so the slices a lookup
+  // blends share one 64-byte line (3 times out of 4) and no division is
+  // left for the lookup.
+  static constexpr int ChromaBlock = 4;
+  const float* ChromaEntry(int r, int i, int j) const
+  {
+    const std::size_t block = static_cast<std::size_t>(r / ChromaBlock);
+    return this->Chroma.get() +
+      (((block * this->N + i) * this->N + j) * ChromaBlock + r % ChromaBlock) * 4;
+  }
+
+  struct AlignedDelete
+  {
+    void operator()(float* p) const;
+  };
 
   TransferFunctionTable TF;
   PreintegrationSettings Settings;
@@ -282,6 +286,8 @@ private:
   int Q = 0;
   std::size_t Size = 0;
   std::unique_ptr<float[]> Data;
+  std::size_t ChromaSize = 0;
+  std::unique_ptr<float[], AlignedDelete> Chroma;
 };
 
 } // namespace apv
