@@ -75,6 +75,11 @@ def main():
             results.append(go(f"apv-uniform-{s}", ["--sampling", "uniform", "--sample-distance", str(s * o.voxel)]))
         for r in (1 / 256, 1 / 16, 1 / 4):
             results.append(go(f"apv-adaptive-range-{r:.4f}", ["--sampling", "adaptive", "--tolerance-range", str(r)]))
+        results.append(go("apv-adaptive-quantised-lookup", ["--sampling", "adaptive", "--fractional-lookup", "0"]))
+        results.append(go("apv-adaptive-paper-table", ["--sampling", "adaptive", "--quantization", "paper",
+                                                      "--preintegration", "paper"]))
+        results.append(go("apv-uniform-0.5-post-classification", ["--sampling", "uniform", "--sample-distance", str(step),
+                                                                 "--compositing", "post-classification"]))
     for r in results:
         r["rmse"] = rmse(r["png"], reference["png"])
     with open(os.path.join(o.out, "frame-time.json"), "w") as f:
