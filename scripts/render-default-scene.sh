@@ -10,7 +10,7 @@ bash "$root/scripts/build.sh"
 out=${APV_OUTPUT_DIR:-$root/out}
 mkdir -p "$out"
 run=()
-[ -n "${DISPLAY:-}" ] || run=(xvfb-run -a -s "-screen 0 1280x1024x24")
+[ -n "${DISPLAY:-}" ] || run=(xvfb-run -a -s "-screen 0 1280x1024x24 -noreset")
 "${run[@]}" "$build/bin/apvRenderVolume" --scene cranium \
   --file "$build/Data/cranium-int16-256x256x108.raw" --size 800x800 --repeat 3 \
   --output "$out/default-scene"

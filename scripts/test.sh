@@ -7,6 +7,6 @@ build=${APV_BUILD_DIR:-$root/build}
 bash "$root/scripts/build.sh"
 run=()
 # One X server for the whole run: the render tests draw into real windows.
-[ -n "${DISPLAY:-}" ] || run=(xvfb-run -a -s "-screen 0 1280x1024x24")
+[ -n "${DISPLAY:-}" ] || run=(xvfb-run -a -s "-screen 0 1280x1024x24 -noreset")
 cd "$build"
 "${run[@]}" ctest --output-on-failure --timeout 900 "$@"

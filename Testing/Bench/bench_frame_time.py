@@ -27,7 +27,7 @@ def run(renderer, scene, file, out, size, threads, repeat, args):
     if file:
         cmd += ["--file", file]
     if not os.environ.get("DISPLAY"):
-        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24"] + cmd
+        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24 -noreset"] + cmd
     text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     values = dict(re.findall(r"^([a-z-]+): (\S+)", text, re.M))
     return {"command": " ".join(cmd), "seconds": float(values["render-seconds-median"]),
