@@ -85,6 +85,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 /// perpendicular to its gradient.
 constexpr double kFlatNoise = 64.0 * std::numeric_limits<double>::epsilon();
 
+/// The most pieces one monotone piece of a cell is cut into by value
+/// (see AdaptiveBuilder::Subdivide): bounds the samples per cell when
+/// tol.range is tiny against the cell's value change.
+constexpr double kMaxSubdivision = 64.0;
+
 /// A ray clipped to a patch.
 struct ClippedRay
 {
@@ -429,6 +434,7 @@ public:
     const double a3 = std::fabs(c.c3);
     double tPrev = ta;
     double qPrev = 0.0;
+    double uPrev = 0.0;
     // |s'(u) - c1| <= 2 |c2| + 3 |c3| on [0, 1]: when |c1| is larger, s' has
     // no root there and the quadratic need not be solved (most cells of a
     // smooth field).
@@ -445,14 +451,19 @@ public:
         if (t > tPrev && t < tb)
         {
           const double qk = q(roots[k]);
-          this->Interval(t, c.c0 + qk, Monotonicity(qk - qPrev, noise), true);
+          const int dir = Monotonicity(qk - qPrev, noise);
+          this->Subdivide(c, ta, len, uPrev, qPrev, roots[k], qk, dir);
+          this->Interval(t, c.c0 + qk, dir, true);
           tPrev = t;
           qPrev = qk;
+          uPrev = roots[k];
         }
       }
     }
     const double qEnd = (c.c3 + c.c2) + c.c1;
-    this->Interval(tb, c.c0 + qEnd, Monotonicity(qEnd - qPrev, noise), false);
+    const int dir = Monotonicity(qEnd - qPrev, noise);
+    this->Subdivide(c, ta, tb - ta, uPrev, qPrev, 1.0, qEnd, dir);
+    this->Interval(tb, c.c0 + qEnd, dir, false);
   }
 
   void Finish(double tExit)
@@ -492,6 +503,70 @@ private:
       this->N = 0;
       this->D = 0;
       this->State = Valid;
+    }
+  }
+
+  /// Inside one cell the field along the ray is a cubic, but preintegration
+  /// treats every segment as a linear ramp. A monotone piece whose value
+  /// change exceeds tol.range is therefore cut at the values
+  /// q0 + k (q1 - q0) / m, m = ceil(|q1 - q0| / tol.range) (at most
+  /// kMaxSubdivision pieces), so that the value range between consecutive
+  /// samples never exceeds tol.range, within cells too. Without this, a
+  /// steep cell (an air-to-bone edge in CT) is one long ramp whatever the
+  /// tolerances, and its error does not shrink with them. The cut points are
+  /// found by safeguarded Newton steps on the monotone cubic.
+  void Subdivide(
+    const Cubic& c, double ta, double len, double u0, double q0, double u1, double q1, int dir)
+  {
+    const double delta = q1 - q0;
+    if (dir == 0 || !(std::fabs(delta) > this->Tol.range) || !(this->Tol.range > 0.0))
+    {
+      return;
+    }
+    const double pieces = std::min(kMaxSubdivision, std::ceil(std::fabs(delta) / this->Tol.range));
+    const int m = static_cast<int>(pieces);
+    double lo = u0;
+    double tLast = ta + u0 * len;
+    for (int k = 1; k < m; ++k)
+    {
+      const double target = q0 + delta * (static_cast<double>(k) / m);
+      // Bracket [lo, hi] with (q - target) changing sign; q is monotone.
+      double a = lo;
+      double b = u1;
+      double u = a + (b - a) * (static_cast<double>(1) / (m - k + 1));
+      for (int it = 0; it < 60; ++it)
+      {
+        const double f = ((c.c3 * u + c.c2) * u + c.c1) * u - target;
+        if ((f < 0.0) == (delta > 0.0))
+        {
+          a = u;
+        }
+        else
+        {
+          b = u;
+        }
+        const double slope = (3.0 * c.c3 * u + 2.0 * c.c2) * u + c.c1;
+        double next = slope != 0.0 ? u - f / slope : 0.5 * (a + b);
+        if (!(next > a && next < b))
+        {
+          next = 0.5 * (a + b); // Newton left the bracket: bisect
+        }
+        if (next == u || b - a <= 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + b))
+        {
+          u = next;
+          break;
+        }
+        u = next;
+      }
+      const double t = ta + u * len;
+      if (!(t > tLast && t < ta + u1 * len))
+      {
+        continue; // below the depth resolution
+      }
+      const double qu = ((c.c3 * u + c.c2) * u + c.c1) * u;
+      this->Interval(t, c.c0 + qu, dir, false);
+      tLast = t;
+      lo = u;
     }
   }
 

@@ -12,11 +12,12 @@
 
 namespace
 {
-// Measured 2026-12: see the test output; the bound leaves room for the
-// difference between preintegrating merged monotone intervals as linear
-// ramps and sampling them finely, but not for a lost extremum or a wrong
-// segment length (those give several 1e-2).
-constexpr double MaximumRMSE = 0.01;
+// Measured 5e-4 (iron protein) to 1.1e-3 (CT) with the value subdivision of
+// steep cells (4.7e-3 on the CT without it, whatever the tolerances). The
+// bound leaves room for treating each merged monotone interval as a linear
+// ramp, but not for a lost extremum, an unsplit steep cell or a wrong
+// segment length (those give several 1e-3 to 1e-2).
+constexpr double MaximumRMSE = 0.003;
 
 struct Render
 {
