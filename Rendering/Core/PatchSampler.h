@@ -534,7 +534,7 @@ private:
       double a = lo;
       double b = u1;
       double u = a + (b - a) * (static_cast<double>(1) / (m - k + 1));
-      for (int it = 0; it < 60; ++it)
+      for (int it = 0; it < 40; ++it)
       {
         const double f = ((c.c3 * u + c.c2) * u + c.c1) * u - target;
         if ((f < 0.0) == (delta > 0.0))
@@ -551,12 +551,15 @@ private:
         {
           next = 0.5 * (a + b); // Newton left the bracket: bisect
         }
-        if (next == u || b - a <= 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + b))
+        // A cut point only has to split the value change about evenly (the
+        // sample's value is computed where the point lands), so 1e-9 of the
+        // cell is plenty; Newton gets there in a few steps.
+        const bool converged = std::fabs(next - u) <= 1e-9 || b - a <= 1e-9;
+        u = next;
+        if (converged)
         {
-          u = next;
           break;
         }
-        u = next;
       }
       const double t = ta + u * len;
       if (!(t > tLast && t < ta + u1 * len))
