@@ -370,6 +370,15 @@ inline int Monotonicity(double delta, double noise)
   return (delta > noise) - (delta < -noise);
 }
 
+/// Where a builder is along the ray: before the first valid piece, in a run
+/// of valid pieces, or in a run of empty (non-finite) cells.
+enum RunState
+{
+  None,
+  Valid,
+  Gap
+};
+
 /// The adaptive sampler's per-cell work and the streaming merge of monotone
 /// intervals along the ray.
 ///
@@ -480,13 +489,6 @@ public:
   }
 
 private:
-  enum RunState
-  {
-    None,
-    Valid,
-    Gap
-  };
-
   // The first valid piece after the patch entry or a gap starts a run at
   // (ta, value).
   void StartRun(double ta, double value)
@@ -709,13 +711,6 @@ public:
   }
 
 private:
-  enum RunState
-  {
-    None,
-    Valid,
-    Gap
-  };
-
   SampleWriter W;
   Point3 Dir;
   double TExit;
