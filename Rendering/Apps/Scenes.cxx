@@ -6,6 +6,7 @@
 #include "vtkColorTransferFunction.h"
 #include "vtkDataArray.h"
 #include "vtkDataSetReader.h"
+#include "vtkFixedPointVolumeRayCastMapper.h"
 #include "vtkImageData.h"
 #include "vtkImageReader2.h"
 #include "vtkNew.h"
@@ -220,6 +221,19 @@ void PlaceCamera(const Scene& scene, vtkRenderer* renderer)
   camera->OrthogonalizeViewUp();
   camera->Zoom(scene.Zoom);
   renderer->ResetCameraClippingRange(scene.Image->GetBounds());
+}
+
+//------------------------------------------------------------------------------
+void ConfigureFixedPoint(vtkFixedPointVolumeRayCastMapper* mapper, double step, int threads)
+{
+  mapper->SetAutoAdjustSampleDistances(0);
+  mapper->SetSampleDistance(step);
+  mapper->SetInteractiveSampleDistance(step);
+  mapper->SetImageSampleDistance(1.0);
+  if (threads > 0)
+  {
+    mapper->SetNumberOfThreads(threads);
+  }
 }
 
 } // namespace apvScenes

@@ -12,6 +12,7 @@
 
 #include <string>
 
+class vtkFixedPointVolumeRayCastMapper;
 class vtkRenderer;
 
 namespace apvScenes
@@ -50,6 +51,11 @@ Scene MakeScene(const std::string& name, const std::string& file, int size = 41)
 /// Resets the renderer's camera to look at the scene's volume from the
 /// scene's azimuth/elevation/zoom.
 void PlaceCamera(const Scene& scene, vtkRenderer* renderer);
+
+/// Sets vtkFixedPointVolumeRayCastMapper to sample exactly every `step`
+/// (world units) on every pixel, with `threads` threads (0: its default), so
+/// that comparisons with our mapper use the same step and image.
+void ConfigureFixedPoint(vtkFixedPointVolumeRayCastMapper* mapper, double step, int threads = 0);
 
 } // namespace apvScenes
 

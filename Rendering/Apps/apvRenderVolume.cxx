@@ -199,14 +199,7 @@ int main(int argc, char* argv[])
       const double step = options.SampleDistance > 0.0
         ? options.SampleDistance
         : 0.5 * std::min(spacing[0], std::min(spacing[1], spacing[2]));
-      fixedPoint->SetAutoAdjustSampleDistances(0);
-      fixedPoint->SetSampleDistance(step);
-      fixedPoint->SetInteractiveSampleDistance(step);
-      fixedPoint->SetImageSampleDistance(1.0);
-      if (options.Threads > 0)
-      {
-        fixedPoint->SetNumberOfThreads(options.Threads);
-      }
+      apvScenes::ConfigureFixedPoint(fixedPoint, step, options.Threads);
       volume->SetMapper(fixedPoint);
     }
 

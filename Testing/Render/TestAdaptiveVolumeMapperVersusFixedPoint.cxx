@@ -25,10 +25,7 @@ double Compare(const apvScenes::Scene& scene, int method)
   const double step = 0.5 * std::min(spacing[0], std::min(spacing[1], spacing[2]));
 
   vtkNew<vtkFixedPointVolumeRayCastMapper> reference;
-  reference->SetAutoAdjustSampleDistances(0);
-  reference->SetSampleDistance(step);
-  reference->SetInteractiveSampleDistance(step);
-  reference->SetImageSampleDistance(1.0);
+  apvScenes::ConfigureFixedPoint(reference, step);
   apvTest::SceneWindow referenceView(scene, reference, 200, 200);
   referenceView.Window->Render();
   vtkSmartPointer<vtkImageData> expected = apvTest::Grab(referenceView.Window);
