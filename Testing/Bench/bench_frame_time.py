@@ -105,6 +105,7 @@ def main():
             ax.annotate(r["name"], (r["seconds"], r["rmse"]), fontsize=7)
         ax.set_xlabel("frame time (s)")
         ax.set_ylabel("RMSE against fine reference")
+        ax.set_yscale("log")
         ax.set_title(f"{o.scene}: accuracy against time ({o.threads} threads)")
         fig.tight_layout()
         fig.savefig(os.path.join(o.out, "frame-time.png"), dpi=110)

@@ -1,0 +1,117 @@
+// One ray through the whole core: patches, samplers, table, compositor.
+#include "RayCaster.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace
+{
+// A grey transfer function over [0, 1] whose opacity is `opacity` above
+// `threshold` and 0 below.
+apv::TransferFunctionTable StepTF(double threshold, double opacity, double unit)
+{
+  const int n = 64;
+  std::vector<std::array<double, 3>> colors(n, { 0.8, 0.6, 0.4 });
+  std::vector<double> opacities(n);
+  for (int k = 0; k < n; ++k)
+  {
+    opacities[k] = k / double(n - 1) > threshold ? opacity : 0.0;
+  }
+  return apv::TransferFunctionTable(colors, opacities, 0.0, 1.0, unit);
+}
+
+struct Volume
+{
+  std::array<int, 3> Cells;
+  std::vector<float> Values;
+  apv::PatchView<float> View() const
+  {
+    return { Values.data(), { 1, Cells[0] + 1, std::ptrdiff_t(Cells[0] + 1) * (Cells[1] + 1) },
+      Cells };
+  }
+};
+
+Volume Constant(std::array<int, 3> cells, float value)
+{
+  return { cells,
+    std::vector<float>(std::size_t(cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1), value) };
+}
+
+apv::RayResult Trace(const Volume& volume, const apv::TransferFunctionTable& tf,
+  apv::SamplingMethod method, double termination, int patchSize, const apv::IndexRay& ray,
+  double length)
+{
+  apv::PatchGrid patches(volume.Cells, patchSize);
+  patches.ComputeRanges(volume.View());
+  patches.ComputeVisibility([&](double lo, double hi) { return apv::RangeHasOpacity(tf, lo, hi); });
+  apv::PreintegrationSettings settings;
+  settings.NormalisationLength = 100.0;
+  apv::PreintegrationTable table;
+  table.Build(tf, settings, 1);
+  apv::CompositorSettings compositing;
+  compositing.TerminationOpacity = termination;
+  const apv::Compositor compositor(table, compositing);
+  apv::RaySettings raySettings;
+  raySettings.Sampling = method;
+  raySettings.Step = 0.5;
+  raySettings.Tolerances = { 4.0, 8, 1.0 / 64 };
+  const apv::VolumeScene<float> scene{ volume.View(), &patches, &compositor, raySettings };
+  apv::RayScratch scratch;
+  return apv::TraceRay(scene, ray, 0.0, length, scratch);
+}
+}
+
+TEST(RayCaster, RangeHasOpacityLooksAtTheBracketingEntries)
+{
+  const apv::TransferFunctionTable tf = StepTF(0.5, 0.3, 1.0);
+  EXPECT_FALSE(apv::RangeHasOpacity(tf, 0.0, 0.4));
+  EXPECT_TRUE(apv::RangeHasOpacity(tf, 0.4, 0.6));
+  EXPECT_TRUE(apv::RangeHasOpacity(tf, 0.9, 1.0));
+  // Just below the first opaque entry: the piecewise-linear extinction is
+  // already non-zero between the last transparent and the first opaque entry.
+  EXPECT_TRUE(apv::RangeHasOpacity(tf, 0.5, 0.505));
+}
+
+TEST(RayCaster, ConstantMediumMatchesTheAnalyticOpacityForBothSamplers)
+{
+  const apv::TransferFunctionTable tf = StepTF(0.5, 0.2, 2.0);
+  const Volume volume = Constant({ 20, 12, 30 }, 0.75f);
+  // Along z through the middle: 30 index units; world length 30 (t = index).
+  const apv::IndexRay ray{ { 10.3, 6.1, -5.0 }, { 0.0, 0.0, 1.0 } };
+  const double tau = -std::log(1.0 - 0.2) / 2.0;
+  const double expected = 1.0 - std::exp(-tau * 30.0);
+  for (apv::SamplingMethod method : { apv::SamplingMethod::Adaptive, apv::SamplingMethod::Uniform })
+  {
+    const apv::RayResult r = Trace(volume, tf, method, 2.0, 8, ray, 100.0);
+    EXPECT_NEAR(r.RGBA[3], expected, 1e-5);
+    EXPECT_NEAR(r.RGBA[0], 0.8 * expected, 1e-5);
+    EXPECT_NEAR(r.FirstHitDepth, 5.0, 1e-9);
+    EXPECT_GT(r.Samples, 0u);
+  }
+}
+
+TEST(RayCaster, TransparentPatchesAreNotSampled)
+{
+  const apv::TransferFunctionTable tf = StepTF(0.5, 0.2, 2.0);
+  const Volume volume = Constant({ 16, 16, 16 }, 0.25f); // below the threshold
+  const apv::IndexRay ray{ { 3.3, 4.1, -1.0 }, { 0.0, 0.0, 1.0 } };
+  const apv::RayResult r = Trace(volume, tf, apv::SamplingMethod::Uniform, 0.99, 8, ray, 100.0);
+  EXPECT_EQ(r.Samples, 0u);
+  EXPECT_EQ(r.RGBA[3], 0.0f);
+  EXPECT_TRUE(std::isinf(r.FirstHitDepth));
+}
+
+TEST(RayCaster, EarlyTerminationStopsSamplingFurtherPatches)
+{
+  const apv::TransferFunctionTable tf = StepTF(0.5, 1.0, 1.0);
+  const Volume volume = Constant({ 8, 8, 64 }, 0.9f);
+  const apv::IndexRay ray{ { 4.2, 4.4, -1.0 }, { 0.0, 0.0, 1.0 } };
+  const apv::RayResult stopped =
+    Trace(volume, tf, apv::SamplingMethod::Uniform, 0.99, 8, ray, 100.0);
+  const apv::RayResult full = Trace(volume, tf, apv::SamplingMethod::Uniform, 2.0, 8, ray, 100.0);
+  EXPECT_GE(stopped.RGBA[3], 0.99f);
+  EXPECT_LT(stopped.Samples, full.Samples / 4);
+  EXPECT_NEAR(full.RGBA[3], 1.0, 1e-6);
+}
