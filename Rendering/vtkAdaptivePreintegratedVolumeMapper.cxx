@@ -47,6 +47,10 @@ namespace
 // balance rays of very different cost, large enough to amortise scheduling.
 constexpr int TileSize = 16;
 
+// The largest preintegration table (with its colour table) the mapper will
+// allocate; the default 64 x 256 x 256 takes 0.125 GiB.
+constexpr double MaximumTableGiB = 4.0;
+
 using Matrix4 = std::array<double, 16>;
 
 Matrix4 ToArray(vtkMatrix4x4* m)
@@ -385,6 +389,17 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   const bool preintegrated = this->CompositingMethod == PREINTEGRATED_COMPOSITING;
   if (preintegrated && !impl.Table.Matches(impl.TransferFunction, tableSettings))
   {
+    // q n^2 RGBA floats, twice in the improved mode (its colour table): refuse
+    // sizes that would exhaust a node rather than start swapping.
+    const double gib = double(this->DepthSlices) * this->TransferFunctionSize *
+      this->TransferFunctionSize * 16.0 * (improved ? 2.0 : 1.0) / double(1 << 30);
+    if (gib > MaximumTableGiB)
+    {
+      throw std::runtime_error("the preintegration table for TransferFunctionSize " +
+        std::to_string(this->TransferFunctionSize) + " and DepthSlices " +
+        std::to_string(this->DepthSlices) + " would need " + std::to_string(gib) + " GiB (limit " +
+        std::to_string(MaximumTableGiB) + "): reduce TransferFunctionSize or DepthSlices");
+    }
     vtkNew<vtkTimerLog> tableTimer;
     tableTimer->StartTimer();
     impl.Table.Build(

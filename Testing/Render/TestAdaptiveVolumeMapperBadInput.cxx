@@ -30,9 +30,11 @@ vtkSmartPointer<vtkImageData> MakeImage(int nx, int ny, int nz, int components, 
 
 /// Renders `image` and checks that the mapper reported an error containing
 /// `expected`, and drew nothing.
-bool ExpectError(vtkImageData* image, const std::string& expected)
+bool ExpectError(vtkImageData* image, const std::string& expected, int tableSize = 256)
 {
   vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+  mapper->SetTransferFunctionSize(tableSize);
+  mapper->SetDepthSlices(tableSize == 256 ? 64 : 1024);
   vtkNew<vtkTest::ErrorObserver> errors;
   mapper->AddObserver(vtkCommand::ErrorEvent, errors);
   vtkNew<vtkColorTransferFunction> color;
@@ -49,12 +51,13 @@ bool ExpectError(vtkImageData* image, const std::string& expected)
   scene.Property = property;
   apvTest::SceneWindow view(scene, mapper, 32, 32);
   view.Window->Render();
+  const std::string message = errors->GetErrorMessage();
   if (errors->CheckErrorMessage(expected) != 0)
   {
     std::cerr << "expected an error containing '" << expected << "'\n";
     return false;
   }
-  std::cout << "ok: " << errors->GetErrorMessage();
+  std::cout << "ok: " << message << "\n";
   return true;
 }
 }
@@ -75,6 +78,8 @@ int TestAdaptiveVolumeMapperBadInput(int, char*[])
   cellOnly->GetPointData()->Initialize();
   cellOnly->GetCellData()->SetScalars(cells);
   ok &= ExpectError(cellOnly, "Cell scalars");
+
+  ok &= ExpectError(MakeImage(8, 8, 8, 1, 0.5), "reduce TransferFunctionSize or DepthSlices", 4096);
 
   vtkNew<vtkImageData> noScalars;
   noScalars->SetDimensions(4, 4, 4);
