@@ -30,6 +30,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <limits>
@@ -395,10 +396,12 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
       this->TransferFunctionSize * 16.0 * (improved ? 2.0 : 1.0) / double(1 << 30);
     if (gib > MaximumTableGiB)
     {
-      throw std::runtime_error("the preintegration table for TransferFunctionSize " +
-        std::to_string(this->TransferFunctionSize) + " and DepthSlices " +
-        std::to_string(this->DepthSlices) + " would need " + std::to_string(gib) + " GiB (limit " +
-        std::to_string(MaximumTableGiB) + "): reduce TransferFunctionSize or DepthSlices");
+      char text[256];
+      std::snprintf(text, sizeof(text),
+        "the preintegration table for TransferFunctionSize %d and DepthSlices %d would need "
+        "%.1f GiB (limit %.1f): reduce TransferFunctionSize or DepthSlices",
+        this->TransferFunctionSize, this->DepthSlices, gib, MaximumTableGiB);
+      throw std::runtime_error(text);
     }
     vtkNew<vtkTimerLog> tableTimer;
     tableTimer->StartTimer();
