@@ -109,6 +109,7 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   std::vector<float> Depth;
   std::vector<std::uint32_t> SampleCount;
   std::vector<unsigned short> Display16;
+  double DrawDepth = 1e-6; ///< depth in (0, 1] of the quad the image is drawn on
 };
 
 //------------------------------------------------------------------------------
@@ -353,15 +354,18 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars)
 {
   Internals& impl = *this->Impl;
-  const int* size = ren->GetSize();
-  const int width = size[0];
-  const int height = size[1];
+  // The tiled size: under tile rendering (large screenshots, several views)
+  // the viewport drawn into is a tile of the renderer, and the projection
+  // (GetTiledAspectRatio below) is the tile's.
+  int width = 0, height = 0, tileOrigin[2];
+  ren->GetTiledSizeAndOrigin(&width, &height, tileOrigin, tileOrigin + 1);
   const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * std::max(height, 0);
   impl.Width = width;
   impl.Height = height;
   impl.RGBA.assign(4 * pixels, 0.0f);
   impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
   impl.SampleCount.assign(pixels, 0);
+  impl.DrawDepth = 1e-6;
   this->LastNumberOfSamples = 0;
   if (pixels == 0)
   {
@@ -445,6 +449,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     double lo[2] = { VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
     double hi[2] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
     bool allInFront = true;
+    double nearestZ = 1.0;
     for (int c = 0; c < 8 && allInFront; ++c)
     {
       std::array<double, 3> p;
@@ -455,7 +460,13 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
         lo[a] = std::min(lo[a], p[a]);
         hi[a] = std::max(hi[a], p[a]);
       }
+      nearestZ = std::min(nearestZ, p[2]);
     }
+    // The image is drawn as one quad: at the depth of the volume's nearest
+    // corner, or just behind the near plane when the eye is inside or the
+    // box crosses the near plane (at the volume's centre the quad would be
+    // clipped away as soon as the centre is behind the eye).
+    impl.DrawDepth = allInFront ? std::min(1.0, std::max(1e-6, 0.5 * (nearestZ + 1.0))) : 1e-6;
     if (allInFront)
     {
       x0 = std::max(0, static_cast<int>(std::floor((lo[0] + 1.0) * 0.5 * width)) - 1);
@@ -470,9 +481,22 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   }
 
   apv::RaySettings settings;
-  double spacing[3];
-  input->GetSpacing(spacing);
-  const double minSpacing = std::min(spacing[0], std::min(spacing[1], spacing[2]));
+  // The smallest voxel edge in world units: t is a world distance, so the
+  // default step and the depth tolerance must see the volume's matrix too.
+  vtkNew<vtkMatrix4x4> indexToWorld;
+  vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), input->GetIndexToPhysicalMatrix(), indexToWorld);
+  double minSpacing = VTK_DOUBLE_MAX;
+  for (int a = 0; a < 3; ++a)
+  {
+    const double edge = std::sqrt(indexToWorld->GetElement(0, a) * indexToWorld->GetElement(0, a) +
+      indexToWorld->GetElement(1, a) * indexToWorld->GetElement(1, a) +
+      indexToWorld->GetElement(2, a) * indexToWorld->GetElement(2, a));
+    minSpacing = std::min(minSpacing, edge);
+  }
+  if (!(minSpacing > 0.0 && minSpacing < VTK_DOUBLE_MAX))
+  {
+    throw std::runtime_error("the volume's matrix or the image's spacing is degenerate");
+  }
   settings.Sampling = this->SamplingMethod == ADAPTIVE_SAMPLING ? apv::SamplingMethod::Adaptive
                                                                 : apv::SamplingMethod::Uniform;
   settings.Step = this->SampleDistance > 0.0 ? this->SampleDistance : 0.5 * minSpacing;
@@ -595,7 +619,8 @@ void vtkAdaptivePreintegratedVolumeMapper::DrawImage(vtkRenderer* ren, vtkVolume
   }
   int size[2] = { impl.Width, impl.Height };
   int origin[2] = { 0, 0 };
-  impl.Display->RenderTexture(vol, ren, size, size, size, origin, -1.0f, impl.Display16.data());
+  impl.Display->RenderTexture(
+    vol, ren, size, size, size, origin, static_cast<float>(impl.DrawDepth), impl.Display16.data());
 }
 
 //------------------------------------------------------------------------------

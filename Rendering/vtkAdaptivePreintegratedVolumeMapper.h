@@ -85,7 +85,8 @@ public:
 
   ///@{
   /// Distance between samples of uniform sampling, in world units. 0 (the
-  /// default) means half the smallest voxel spacing.
+  /// default) means half the smallest voxel edge in world units (spacing,
+  /// direction and the volume's matrix included).
   vtkSetClampMacro(SampleDistance, double, 0.0, VTK_DOUBLE_MAX);
   vtkGetMacro(SampleDistance, double);
   ///@}
@@ -93,7 +94,7 @@ public:
   ///@{
   /// The paper's merging tolerances of adaptive sampling. ToleranceDepth is
   /// the longest merged monotone interval, in units of the smallest voxel
-  /// spacing (default 4). ToleranceNumber is the largest number of cell
+  /// edge in world units (default 4). ToleranceNumber is the largest number of cell
   /// intervals merged into one (default 8). ToleranceRange is the largest
   /// change of the scalar over one merged interval, as a fraction of the
   /// scalar range (default 1/64).

@@ -35,7 +35,8 @@ set(other_tests
   TestAdaptiveVolumeMapperOpenEXR
   TestAdaptiveVolumeMapperBadInput
   TestAdaptiveVolumeMapperTableRebuild
-  TestAdaptiveVolumeMapperHardCases)
+  TestAdaptiveVolumeMapperHardCases
+  TestAdaptiveVolumeMapperGeometry)
 
 set(sources)
 foreach(test IN LISTS image_tests other_tests)
