@@ -56,14 +56,7 @@ double RMSE(vtkImageData* a, vtkImageData* b)
 
 int TestAdaptiveVolumeMapperAdaptiveVersusUniform(int argc, char* argv[])
 {
-  std::string cranium;
-  for (int i = 1; i + 1 < argc; ++i)
-  {
-    if (std::string(argv[i]) == "--cranium")
-    {
-      cranium = argv[i + 1];
-    }
-  }
+  const std::string cranium = apvTest::ArgumentAfter(argc, argv, "--cranium");
   const apvScenes::Scene scenes[] = { apvScenes::MakeMarschnerLobbScene(41),
     apvScenes::MakeIronProteinScene(apvTest::DataRoot(argc, argv) + "vtk-classic/ironProt.vtk"),
     apvScenes::MakeCraniumScene(cranium) };

@@ -6,14 +6,7 @@
 
 int TestAdaptiveVolumeMapperCranium(int argc, char* argv[])
 {
-  std::string raw;
-  for (int i = 1; i + 1 < argc; ++i)
-  {
-    if (std::string(argv[i]) == "--cranium")
-    {
-      raw = argv[i + 1];
-    }
-  }
+  const std::string raw = apvTest::ArgumentAfter(argc, argv, "--cranium");
   const apvScenes::Scene scene = apvScenes::MakeCraniumScene(raw);
   vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
   apvTest::SceneWindow view(scene, mapper, 300, 300);

@@ -19,14 +19,7 @@
 
 int TestAdaptiveVolumeMapperOpenEXR(int argc, char* argv[])
 {
-  std::string temp = ".";
-  for (int i = 1; i + 1 < argc; ++i)
-  {
-    if (std::string(argv[i]) == "-T")
-    {
-      temp = argv[i + 1];
-    }
-  }
+  const std::string temp = apvTest::ArgumentAfter(argc, argv, "-T", ".");
   const apvScenes::Scene scene = apvScenes::MakeMarschnerLobbScene(41);
   vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
   apvTest::SceneWindow view(scene, mapper, 64, 48);

@@ -25,17 +25,25 @@
 namespace apvTest
 {
 
-/// The folder given with -D (the shared real data), with a trailing slash.
-inline std::string DataRoot(int argc, char* argv[])
+/// The command-line argument after `flag` (e.g. "-T", "--cranium"), or
+/// `fallback` when there is none.
+inline std::string ArgumentAfter(
+  int argc, char* argv[], const std::string& flag, const std::string& fallback = "")
 {
   for (int i = 1; i + 1 < argc; ++i)
   {
-    if (std::string(argv[i]) == "-D")
+    if (flag == argv[i])
     {
-      return std::string(argv[i + 1]) + "/";
+      return argv[i + 1];
     }
   }
-  return "./";
+  return fallback;
+}
+
+/// The folder given with -D (the shared real data), with a trailing slash.
+inline std::string DataRoot(int argc, char* argv[])
+{
+  return ArgumentAfter(argc, argv, "-D", ".") + "/";
 }
 
 /// A window of the given size showing `mapper` on the scene's volume.
