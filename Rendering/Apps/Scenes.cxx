@@ -164,33 +164,6 @@ Scene MakeMarschnerLobbScene(int points)
 }
 
 //------------------------------------------------------------------------------
-Scene MakeRawFloatScene(const std::string& rawFile, int nx, int ny, int nz)
-{
-  const int dims[3] = { nx, ny, nz };
-  const double spacing[3] = { 1.0, 1.0, 1.0 };
-  Scene scene;
-  scene.Name = "raw";
-  scene.Image = ReadRaw(rawFile, VTK_FLOAT, dims, spacing);
-  double range[2];
-  scene.Image->GetPointData()->GetScalars()->GetFiniteRange(range, 0);
-  const double lo = range[0];
-  const double w = range[1] > range[0] ? range[1] - range[0] : 1.0;
-  vtkNew<vtkColorTransferFunction> color;
-  color->AddRGBPoint(lo, 0.23, 0.30, 0.75);
-  color->AddRGBPoint(lo + 0.5 * w, 0.87, 0.87, 0.87);
-  color->AddRGBPoint(lo + w, 0.71, 0.02, 0.15);
-  vtkNew<vtkPiecewiseFunction> opacity;
-  opacity->AddPoint(lo, 0.0);
-  opacity->AddPoint(lo + 0.3 * w, 0.0);
-  opacity->AddPoint(lo + 0.6 * w, 0.15);
-  opacity->AddPoint(lo + w, 0.6);
-  scene.Property = MakeProperty(color, opacity, 2.0);
-  scene.Azimuth = 30.0;
-  scene.Elevation = 20.0;
-  return scene;
-}
-
-//------------------------------------------------------------------------------
 Scene MakeScene(const std::string& name, const std::string& file, int size)
 {
   if (name == "cranium")

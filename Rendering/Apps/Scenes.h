@@ -40,10 +40,6 @@ Scene MakeIronProteinScene(const std::string& vtkFile);
 /// The Marschner-Lobb signal on `points`^3 grid points in [-1, 1]^3.
 Scene MakeMarschnerLobbScene(int points);
 
-/// A float32 raw volume (x fastest), as the decoded Open SciVis files are,
-/// with a transfer function spread over its value range.
-Scene MakeRawFloatScene(const std::string& rawFile, int nx, int ny, int nz);
-
 /// Looks up a scene by name: "cranium", "ironprot", "ml" (file arguments
 /// as above); throws std::runtime_error with the reason on failure.
 Scene MakeScene(const std::string& name, const std::string& file, int size = 41);
