@@ -48,8 +48,8 @@ namespace
 // balance rays of very different cost, large enough to amortise scheduling.
 constexpr int TileSize = 16;
 
-// The largest preintegration table (with its colour table) the mapper will
-// allocate; the default 64 x 256 x 256 takes 0.125 GiB.
+// The largest preintegration table the mapper will allocate; the default
+// 64 x 256 x 256 takes 0.0625 GiB.
 constexpr double MaximumTableGiB = 4.0;
 
 using Matrix4 = std::array<double, 16>;
@@ -394,10 +394,13 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   const bool preintegrated = this->CompositingMethod == PREINTEGRATED_COMPOSITING;
   if (preintegrated && !impl.Table.Matches(impl.TransferFunction, tableSettings))
   {
-    // q n^2 RGBA floats, twice in the improved mode (its colour table): refuse
-    // sizes that would exhaust a node rather than start swapping.
-    const double gib = double(this->DepthSlices) * this->TransferFunctionSize *
-      this->TransferFunctionSize * 16.0 * (improved ? 2.0 : 1.0) / double(1 << 30);
+    // q n^2 floats times 4: the RGBA entries in the paper depth mode, the
+    // chroma table in the improved one (q rounded up to its blocks of 4
+    // slices). Refuse sizes that would exhaust a node rather than start
+    // swapping.
+    const int storedSlices = improved ? (this->DepthSlices + 3) / 4 * 4 : this->DepthSlices;
+    const double gib = double(storedSlices) * this->TransferFunctionSize *
+      this->TransferFunctionSize * 16.0 / double(1 << 30);
     if (gib > MaximumTableGiB)
     {
       char text[256];

@@ -7,7 +7,7 @@ command -v clang-format >/dev/null || { echo "clang-format is not installed (scr
 if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
   files=$(git ls-files --cached --others --exclude-standard -- '*.h' '*.cxx' '*.cpp' '*.txx')
 else
-  files=$(find . -path ./build -prune -o \( -name '*.h' -o -name '*.cxx' -o -name '*.cpp' \) -print)
+  files=$(find . -path ./build -prune -o \( -name '*.h' -o -name '*.cxx' -o -name '*.cpp' -o -name '*.txx' \) -print)
 fi
 bad=()
 for f in $files; do

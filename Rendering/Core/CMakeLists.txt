@@ -6,9 +6,24 @@ add_library(apv_rendering_core STATIC
   PatchSampler.cxx
   DepthQuantizer.cxx
   PreintegrationTable.cxx
+  PreintegrationKernelBaseline.cxx
   Compositor.cxx
 )
 target_include_directories(apv_rendering_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 set_target_properties(apv_rendering_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(apv_rendering_core PUBLIC Threads::Threads PRIVATE apv_core_warnings)
+
+# A second copy of the preintegration build kernel for x86-64-v3 CPUs (AVX2,
+# FMA), chosen at run time; the baseline copy serves every other CPU.
+include(CheckCXXCompilerFlag)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  check_cxx_compiler_flag("-march=x86-64-v3" APV_COMPILER_HAS_X86_64_V3)
+  if(APV_COMPILER_HAS_X86_64_V3)
+    target_sources(apv_rendering_core PRIVATE PreintegrationKernelX86V3.cxx)
+    set_source_files_properties(PreintegrationKernelX86V3.cxx PROPERTIES
+      COMPILE_OPTIONS "-march=x86-64-v3")
+    set_source_files_properties(PreintegrationTable.cxx PROPERTIES
+      COMPILE_DEFINITIONS APV_HAVE_X86_64_V3_KERNEL)
+  endif()
+endif()

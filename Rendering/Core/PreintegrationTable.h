@@ -84,13 +84,15 @@ using RGBA = std::array<float, 4>;
  * consecutive bins is the composition of a block suffix and a block prefix
  * (blocks of d bins). Only compositions, no subtraction, so opaque entries
  * stay stable. The paper mode uses the same machinery on windows of d + 1
- * entries. Slices are handed to std::threads one at a time; each slice is
- * independent and contiguous, as in the paper's MPI version.
+ * entries. Four consecutive slices are built together, one per vector lane
+ * (they share every loop and branch), and the work (blocks of four slices
+ * times ranges of d) is handed to std::threads in small items.
  *
- * The improved depth mode also keeps, built in the same pass (blocks of 4
- * slices per thread), a chroma table of the same size (another 64 MiB for
+ * The improved depth mode keeps a chroma table of the same size (64 MiB for
  * 64 x 256 x 256): what its lookup blends, already divided by the opacity
  * and laid out so that one lookup reads few cache lines (see ChromaEntry).
+ * Its lookup reads nothing else, so there the RGBA entries are only kept on
+ * request (SetStoreEntries), which saves another 64 MiB and their writing.
  */
 class PreintegrationTable
 {
@@ -106,7 +108,27 @@ public:
   void Build(
     const TransferFunctionTable& tf, const PreintegrationSettings& settings, int numThreads = 0);
 
-  bool IsBuilt() const { return this->Data != nullptr; }
+  bool IsBuilt() const { return this->Built; }
+
+  /// Keep the RGBA entries (GetSlice, GetEntry) in the improved depth mode
+  /// too, where the lookup does not read them: for tests and inspection.
+  /// The paper depth mode always keeps them. Takes effect at the next Build.
+  void SetStoreEntries(bool store) { this->StoreEntries = store; }
+  bool GetStoreEntries() const { return this->StoreEntries; }
+  /// Which copy of the build kernel runs: the widest this CPU supports
+  /// (x86-64-v3 where the build has it and the CPU reports it), or the
+  /// portable baseline, so that tests can check one against the other.
+  enum class Kernel
+  {
+    Automatic,
+    Baseline
+  };
+  void SetKernel(Kernel kernel) { this->KernelChoice = kernel; }
+  /// The kernel the last Build ran: "x86-64-v3" or "baseline" (empty before).
+  const char* GetLastKernel() const { return this->LastKernel; }
+
+  /// True when the built table has its RGBA entries.
+  bool HasEntries() const { return this->Built && this->Data != nullptr; }
 
   /// True unless the table was built from exactly this transfer function
   /// and these settings. Cheap: a comparison of n entries and a few numbers.
@@ -114,7 +136,8 @@ public:
   /// index) included, so that a table never looks up with stale options.
   bool NeedsRebuild(const TransferFunctionTable& tf, const PreintegrationSettings& settings) const
   {
-    return !this->IsBuilt() || this->Settings != settings || this->TF != tf;
+    return !this->IsBuilt() || this->Settings != settings || this->TF != tf ||
+      (this->StoreEntries && !this->Data);
   }
   bool Matches(const TransferFunctionTable& tf, const PreintegrationSettings& settings) const
   {
@@ -126,7 +149,8 @@ public:
   int GetNumberOfSlices() const { return this->Q; }
   int GetNumberOfEntries() const { return this->N; }
 
-  /// Slice r: n * n * 4 floats, entry (i, j) at (i * n + j) * 4.
+  /// Slice r: n * n * 4 floats, entry (i, j) at (i * n + j) * 4. Only
+  /// valid when HasEntries().
   const float* GetSlice(int r) const
   {
     return this->Data.get() + static_cast<std::size_t>(r) * this->N * this->N * 4;
@@ -284,8 +308,12 @@ private:
   double InvNormalisationLength = 1.0;
   int N = 0;
   int Q = 0;
+  bool StoreEntries = false;
+  bool Built = false;
+  Kernel KernelChoice = Kernel::Automatic;
+  const char* LastKernel = "";
   std::size_t Size = 0;
-  std::unique_ptr<float[]> Data;
+  std::unique_ptr<float[], AlignedDelete> Data;
   std::size_t ChromaSize = 0;
   std::unique_ptr<float[], AlignedDelete> Chroma;
 };

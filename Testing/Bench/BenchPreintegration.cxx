@@ -60,7 +60,10 @@ apv::PreintegrationSettings MakeSettings(
   return s;
 }
 
-// Args: accurate (0 = paper Eq. 5), threads (0 = all), irregular TF.
+// Args: accurate (0 = paper Eq. 5), threads (0 = all), irregular TF,
+// baseline (1 = the portable build kernel even where the CPU has x86-64-v3).
+// The label names the kernel that ran. The table is in the mapper's default
+// layout: improved depth mode, chroma table only.
 void BM_PreintegrationTableBuild(benchmark::State& state)
 {
   const auto mode =
@@ -70,20 +73,25 @@ void BM_PreintegrationTableBuild(benchmark::State& state)
   const apv::PreintegrationSettings settings =
     MakeSettings(mode, apv::DepthQuantizerMode::Improved, false);
   apv::PreintegrationTable table;
+  if (state.range(3))
+  {
+    table.SetKernel(apv::PreintegrationTable::Kernel::Baseline);
+  }
   table.Build(tf, settings, threads); // first touch of the 64 MiB outside the timing
   for (auto _ : state)
   {
     table.Build(tf, settings, threads);
-    benchmark::DoNotOptimize(table.GetSlice(0));
+    benchmark::DoNotOptimize(table.Lookup(0.5, 0.6, 1.0));
     benchmark::ClobberMemory();
   }
+  state.SetLabel(table.GetLastKernel());
   state.counters["entries/s"] =
     benchmark::Counter(static_cast<double>(table.GetNumberOfSlices()) * kEntries * kEntries,
       benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_PreintegrationTableBuild)
-  ->ArgNames({ "accurate", "threads", "irregular" })
-  ->ArgsProduct({ { 0, 1 }, { 1, 0 }, { 0, 1 } })
+  ->ArgNames({ "accurate", "threads", "irregular", "baseline" })
+  ->ArgsProduct({ { 0, 1 }, { 1, 0 }, { 0, 1 }, { 0, 1 } })
   ->Unit(benchmark::kMillisecond)
   ->UseRealTime();
 

@@ -242,26 +242,88 @@ TEST_P(AccurateVsQuadrature, EntriesMatchWithin1e4)
   const AccuracyCase p = GetParam();
   const RawTF raw = RandomTF(p.N, p.Seed, p.Unit);
   const TransferFunctionTable tf = MakeTF(raw);
-  PreintegrationTable table;
-  table.Build(tf, Settings(PreintegrationMode::Accurate, p.Normalisation), 2);
-  const DepthQuantizer& dq = table.GetSettings().Quantizer;
-  double maxErr = 0.0;
-  for (const EntryPick& e : PickEntries(p.N, table.GetNumberOfSlices(), p.Count, p.Seed + 7))
+  // Both copies of the build kernel (the automatic one is the widest this
+  // CPU runs; on a CPU without x86-64-v3 both are the baseline).
+  for (PreintegrationTable::Kernel kernel :
+    { PreintegrationTable::Kernel::Automatic, PreintegrationTable::Kernel::Baseline })
   {
-    const double length = dq.SliceDepth(e.R) * p.Normalisation;
-    const std::array<double, 4> ref = ReferenceRamp(raw, e.I, e.J, length);
-    const RGBA got = table.GetEntry(e.R, e.I, e.J);
-    for (int c = 0; c < 4; ++c)
+    PreintegrationTable table;
+    table.SetStoreEntries(true); // GetEntry/GetSlice
+    table.SetKernel(kernel);
+    table.Build(tf, Settings(PreintegrationMode::Accurate, p.Normalisation), 2);
+    const DepthQuantizer& dq = table.GetSettings().Quantizer;
+    double maxErr = 0.0;
+    for (const EntryPick& e : PickEntries(p.N, table.GetNumberOfSlices(), p.Count, p.Seed + 7))
     {
-      const double err = std::fabs(got[c] - ref[c]);
-      maxErr = std::max(maxErr, err);
-      ASSERT_LE(err, 1e-4) << "r=" << e.R << " i=" << e.I << " j=" << e.J << " channel " << c
-                           << " table " << got[c] << " quadrature " << ref[c];
+      const double length = dq.SliceDepth(e.R) * p.Normalisation;
+      const std::array<double, 4> ref = ReferenceRamp(raw, e.I, e.J, length);
+      const RGBA got = table.GetEntry(e.R, e.I, e.J);
+      for (int c = 0; c < 4; ++c)
+      {
+        const double err = std::fabs(got[c] - ref[c]);
+        maxErr = std::max(maxErr, err);
+        ASSERT_LE(err, 1e-4) << table.GetLastKernel() << " r=" << e.R << " i=" << e.I
+                             << " j=" << e.J << " channel " << c << " table " << got[c]
+                             << " quadrature " << ref[c];
+      }
+    }
+    RecordProperty(std::string("max_abs_error_") + table.GetLastKernel(), std::to_string(maxErr));
+    std::printf(
+      "[ accurate vs quadrature ] n=%d unit=%g normalisation=%g kernel %s: max abs error %.3g\n",
+      p.N, p.Unit, p.Normalisation, table.GetLastKernel(), maxErr);
+  }
+}
+
+// The two copies of the build kernel compute the same numbers in different
+// instruction orders (vectors of four doubles and fused multiply-adds in
+// x86-64-v3): their entries, chroma and lookups agree to float rounding.
+TEST(PreintegrationTable, BuildKernelsAgree)
+{
+  const TransferFunctionTable tf = MakeTF(RandomTF(96, 53u, 1.0));
+  for (PreintegrationMode mode : { PreintegrationMode::PaperEq5, PreintegrationMode::Accurate })
+  {
+    for (double norm : { 1.0, 60.0, 443.0 })
+    {
+      PreintegrationTable automatic, baseline;
+      automatic.SetStoreEntries(true);
+      baseline.SetStoreEntries(true);
+      baseline.SetKernel(PreintegrationTable::Kernel::Baseline);
+      const PreintegrationSettings settings =
+        Settings(mode, norm, DepthQuantizerMode::Improved, true);
+      automatic.Build(tf, settings, 2);
+      baseline.Build(tf, settings, 2);
+      EXPECT_STREQ(baseline.GetLastKernel(), "baseline");
+      const std::size_t size =
+        static_cast<std::size_t>(automatic.GetNumberOfSlices()) * 96 * 96 * 4;
+      double maxDiff = 0.0;
+      for (std::size_t k = 0; k < size; ++k)
+      {
+        maxDiff = std::max(maxDiff,
+          static_cast<double>(std::fabs(automatic.GetSlice(0)[k] - baseline.GetSlice(0)[k])));
+      }
+      EXPECT_LE(maxDiff, 2e-6) << automatic.GetLastKernel() << " norm " << norm;
+      std::mt19937 rng(3);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      double maxLookup = 0.0;
+      for (int t = 0; t < 3000; ++t)
+      {
+        const double front = u(rng);
+        const double back = u(rng);
+        const double length = norm * std::pow(10.0, -5.0 * u(rng));
+        const RGBA a = automatic.Lookup(front, back, length);
+        const RGBA b = baseline.Lookup(front, back, length);
+        for (int c = 0; c < 4; ++c)
+        {
+          maxLookup = std::max(maxLookup, static_cast<double>(std::fabs(a[c] - b[c])));
+        }
+      }
+      EXPECT_LE(maxLookup, 2e-6) << automatic.GetLastKernel() << " norm " << norm;
+      std::printf(
+        "[ kernels ] %s against baseline, %s, normalisation %g: entries %.2g, lookups %.2g\n",
+        automatic.GetLastKernel(), mode == PreintegrationMode::Accurate ? "accurate" : "paper",
+        norm, maxDiff, maxLookup);
     }
   }
-  RecordProperty("max_abs_error", std::to_string(maxErr));
-  std::printf("[ accurate vs quadrature ] n=%d unit=%g normalisation=%g: max abs error %.3g\n", p.N,
-    p.Unit, p.Normalisation, maxErr);
 }
 
 void PrintTo(const AccuracyCase& c, std::ostream* os)
@@ -295,6 +357,7 @@ TEST(PreintegrationTableAccurate, OrderMattersAndSmoothRampsAreSymmetric)
   }
   const TransferFunctionTable tf(colors, std::vector<double>(16, 0.3), 0, 1);
   PreintegrationTable table;
+  table.SetStoreEntries(true); // GetEntry/GetSlice
   table.Build(tf, Settings(PreintegrationMode::Accurate, 10.0), 1);
   const RGBA up = table.GetEntry(0, 0, 15);
   const RGBA down = table.GetEntry(0, 15, 0);
@@ -309,6 +372,7 @@ TEST(PreintegrationTableAccurate, OpaqueAndTinyTablesStayFinite)
   {
     const TransferFunctionTable tf(Grey(2), { 1.0, 1.0 }, 0, 1, 1e-3);
     PreintegrationTable table;
+    table.SetStoreEntries(true); // GetEntry/GetSlice
     table.Build(tf, Settings(PreintegrationMode::Accurate, norm), 1);
     for (int r = 0; r < table.GetNumberOfSlices(); ++r)
     {
@@ -343,6 +407,7 @@ TEST(PreintegrationTablePaper, MatchesLiteralEq5)
   const RawTF raw = RandomTF(64, 11u, 1.0);
   const TransferFunctionTable tf = MakeTF(raw);
   PreintegrationTable table;
+  table.SetStoreEntries(true); // GetEntry/GetSlice
   const double norm = 50.0;
   table.Build(tf, Settings(PreintegrationMode::PaperEq5, norm), 2);
   const DepthQuantizer& dq = table.GetSettings().Quantizer;
@@ -365,6 +430,8 @@ TEST(PreintegrationTablePaper, ReportDistanceToAccurate)
     const RawTF raw = RandomTF(256, 21u, 1.0);
     const TransferFunctionTable tf = MakeTF(raw);
     PreintegrationTable paper, accurate;
+    paper.SetStoreEntries(true);    // GetEntry/GetSlice
+    accurate.SetStoreEntries(true); // GetEntry/GetSlice
     paper.Build(tf, Settings(PreintegrationMode::PaperEq5, norm), 0);
     accurate.Build(tf, Settings(PreintegrationMode::Accurate, norm), 0);
     double maxDiff = 0.0, sumDiff = 0.0, maxAlpha = 0.0, sumAlpha = 0.0;
@@ -408,12 +475,67 @@ TEST(PreintegrationTable, ThreadCountDoesNotChangeTheTable)
   for (PreintegrationMode mode : { PreintegrationMode::PaperEq5, PreintegrationMode::Accurate })
   {
     PreintegrationTable one, two, five;
+    one.SetStoreEntries(true);  // GetEntry/GetSlice
+    two.SetStoreEntries(true);  // GetEntry/GetSlice
+    five.SetStoreEntries(true); // GetEntry/GetSlice
     one.Build(tf, Settings(mode, 30.0), 1);
     two.Build(tf, Settings(mode, 30.0), 2);
     five.Build(tf, Settings(mode, 30.0), 5);
     const std::size_t size = static_cast<std::size_t>(one.GetNumberOfSlices()) * 64 * 64 * 4;
     EXPECT_TRUE(std::equal(one.GetSlice(0), one.GetSlice(0) + size, two.GetSlice(0)));
     EXPECT_TRUE(std::equal(one.GetSlice(0), one.GetSlice(0) + size, five.GetSlice(0)));
+  }
+}
+
+// The improved lookup reads only the chroma table: it must not depend on
+// the thread count, nor on whether the RGBA entries are kept as well, and
+// the entries are kept exactly when asked for (always in the paper depth
+// mode, whose lookup reads them). Sizes that leave a partial block of slices
+// (q = 7) and a partial range of d (n = 77) are included.
+TEST(PreintegrationTable, LookupsDoNotDependOnThreadsOrStoredEntries)
+{
+  apv::DepthQuantizerParameters params;
+  params.Q = 7;
+  for (int n : { 64, 77 })
+  {
+    const TransferFunctionTable tf = MakeTF(RandomTF(n, 37u, 1.0));
+    for (PreintegrationMode mode : { PreintegrationMode::PaperEq5, PreintegrationMode::Accurate })
+    {
+      for (bool fractional : { false, true })
+      {
+        PreintegrationSettings settings =
+          Settings(mode, 30.0, DepthQuantizerMode::Improved, fractional);
+        settings.Quantizer = DepthQuantizer(DepthQuantizerMode::Improved, params);
+        PreintegrationTable one, two, stored;
+        stored.SetStoreEntries(true);
+        one.Build(tf, settings, 1);
+        two.Build(tf, settings, 2);
+        stored.Build(tf, settings, 3);
+        EXPECT_FALSE(one.HasEntries());
+        EXPECT_TRUE(stored.HasEntries());
+        EXPECT_FALSE(stored.NeedsRebuild(tf, settings));
+        one.SetStoreEntries(true);
+        EXPECT_TRUE(one.NeedsRebuild(tf, settings)); // entries wanted, not there
+        std::mt19937 rng(n);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        for (int t = 0; t < 2000; ++t)
+        {
+          const double front = u(rng);
+          const double back = u(rng);
+          const double length = 30.0 * std::pow(10.0, -5.0 * u(rng));
+          const RGBA a = one.Lookup(front, back, length);
+          const RGBA b = two.Lookup(front, back, length);
+          const RGBA c = stored.Lookup(front, back, length);
+          ASSERT_EQ(a, b) << "n " << n << " t " << t;
+          ASSERT_EQ(a, c) << "n " << n << " t " << t;
+        }
+      }
+    }
+    PreintegrationSettings paperDepth =
+      Settings(PreintegrationMode::Accurate, 30.0, DepthQuantizerMode::Paper);
+    PreintegrationTable paper;
+    paper.Build(tf, paperDepth, 2);
+    EXPECT_TRUE(paper.HasEntries());
   }
 }
 
@@ -507,6 +629,7 @@ TEST(PreintegrationTable, ImprovedLookupReproducesEntriesAtSliceDepths)
   for (bool fractional : { false, true })
   {
     PreintegrationTable table;
+    table.SetStoreEntries(true); // GetEntry/GetSlice
     const double norm = 40.0;
     table.Build(tf,
       Settings(PreintegrationMode::Accurate, norm, DepthQuantizerMode::Improved, fractional), 1);
