@@ -19,3 +19,9 @@ add_test(NAME Style.CoreHasNoVTKInclude
 add_test(NAME Style.ClangFormat
   COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/check-format.sh" "${PROJECT_SOURCE_DIR}")
 set_tests_properties(Style.CoreHasNoVTKInclude Style.ClangFormat PROPERTIES LABELS unit TIMEOUT 120)
+if(TARGET apv_kernel_x86_64_v3)
+  add_test(NAME Style.WideKernelDefinesOnlyItsEntryPoints
+    COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/check-kernel-symbols.sh"
+      $<TARGET_OBJECTS:apv_kernel_x86_64_v3>)
+  set_tests_properties(Style.WideKernelDefinesOnlyItsEntryPoints PROPERTIES LABELS unit TIMEOUT 60)
+endif()
