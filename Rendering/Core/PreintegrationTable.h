@@ -180,16 +180,19 @@ public:
         quantizer.SliceIndex(depth), this->TF.QuantisedIndex(front), this->TF.QuantisedIndex(back));
     }
 
-    const DepthQuantizer::Blend blend = quantizer.Interpolate(depth);
-    const float w1 = static_cast<float>(blend.Weight1);
-    const float w0 = 1.0f - w1;
-    double tauBar;
+    // The opacity comes from the mean extinction alone; a segment without
+    // any (air in a CT, often most segments of a visible patch) is done
+    // before the depth blend and the table reads, with the same result.
     float sum[4];
     if (!this->Settings.FractionalIndex)
     {
       const int i = this->TF.QuantisedIndex(front);
       const int j = this->TF.QuantisedIndex(back);
-      tauBar = this->TF.MeanExtinction(i, j);
+      const double tauBar = this->TF.MeanExtinction(i, j);
+      if (!(tauBar > 0.0))
+      {
+        return { 0.0f, 0.0f, 0.0f, 0.0f };
+      }
       const double alpha = OpacityOf(lengthWorld * tauBar);
       if (i == j)
       {
@@ -198,6 +201,9 @@ public:
         return { static_cast<float>(alpha * c[0]), static_cast<float>(alpha * c[1]),
           static_cast<float>(alpha * c[2]), static_cast<float>(alpha) };
       }
+      const DepthQuantizer::Blend blend = quantizer.Interpolate(depth);
+      const float w1 = static_cast<float>(blend.Weight1);
+      const float w0 = 1.0f - w1;
       const float* e0 = this->ChromaEntry(blend.Slice0, i, j);
       const float* e1 = this->ChromaEntry(blend.Slice1, i, j);
       for (int c = 0; c < 4; ++c)
@@ -209,7 +215,14 @@ public:
 
     const double xf = this->TF.FractionalIndex(front);
     const double xb = this->TF.FractionalIndex(back);
-    tauBar = this->TF.MeanExtinction(xf, xb);
+    const double tauBar = this->TF.MeanExtinction(xf, xb);
+    if (!(tauBar > 0.0))
+    {
+      return { 0.0f, 0.0f, 0.0f, 0.0f };
+    }
+    const DepthQuantizer::Blend blend = quantizer.Interpolate(depth);
+    const float w1 = static_cast<float>(blend.Weight1);
+    const float w0 = 1.0f - w1;
     // Bilinear in (front index, back - front): a constant segment (xb == xf)
     // then only uses diagonal entries and gets exactly the colour
     // interpolated at xf, and the result is continuous in both endpoints.
