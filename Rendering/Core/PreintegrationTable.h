@@ -15,6 +15,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <memory>
 
 namespace apv
@@ -231,11 +232,13 @@ public:
     {
       i0 = this->N - 2;
     }
+    // floor(delta) for |delta| <= n - 1 without the libm call: truncation,
+    // one down for negative non-integers.
     const double delta = xb - xf;
-    const double d0 = std::floor(delta);
+    int d = static_cast<int>(delta);
+    d -= static_cast<double>(d) > delta ? 1 : 0;
     const float fi = static_cast<float>(xf - i0);
-    const float fd = static_cast<float>(delta - d0);
-    const int d = static_cast<int>(d0);
+    const float fd = static_cast<float>(delta - d);
     const int last = this->N - 1;
     auto clampJ = [last](int j) { return j < 0 ? 0 : (j > last ? last : j); };
     // Rows i0 and i0 + 1, back indices i + d and i + d + 1 (clamped). Entries
@@ -247,26 +250,24 @@ public:
     const float wa[2] = { 1.0f - fi, fi };
     const float wb[2] = { 1.0f - fd, fd };
     const float ww[4] = { wa[0] * wb[0], wa[0] * wb[1], wa[1] * wb[0], wa[1] * wb[1] };
-    const float* p[2][4];
-    const int rs[2] = { blend.Slice0, blend.Slice1 };
-    for (int s = 0; s < 2; ++s)
+    // Entry offsets within a chroma block, then the two slices' blocks. The
+    // four channels are summed as one vector, in the same order as channel
+    // by channel, so the result is the same to the bit.
+    const std::size_t row0 = static_cast<std::size_t>(i0) * this->N;
+    const std::size_t row1 = row0 + this->N;
+    const std::size_t offsets[4] = { (row0 + j00) * ChromaLine, (row0 + j01) * ChromaLine,
+      (row1 + j10) * ChromaLine, (row1 + j11) * ChromaLine };
+    const float* slice0 = this->ChromaSlice(blend.Slice0);
+    const float* slice1 = this->ChromaSlice(blend.Slice1);
+    Float4 s0 = Scale(ww[0], Float4Load(slice0 + offsets[0]));
+    Float4 s1 = Scale(ww[0], Float4Load(slice1 + offsets[0]));
+    for (int k = 1; k < 4; ++k)
     {
-      p[s][0] = this->ChromaEntry(rs[s], i0, j00);
-      p[s][1] = this->ChromaEntry(rs[s], i0, j01);
-      p[s][2] = this->ChromaEntry(rs[s], i0 + 1, j10);
-      p[s][3] = this->ChromaEntry(rs[s], i0 + 1, j11);
+      s0 = Add(s0, Scale(ww[k], Float4Load(slice0 + offsets[k])));
+      s1 = Add(s1, Scale(ww[k], Float4Load(slice1 + offsets[k])));
     }
-    for (int c = 0; c < 4; ++c)
-    {
-      float s0 = 0.0f;
-      float s1 = 0.0f;
-      for (int k = 0; k < 4; ++k)
-      {
-        s0 += ww[k] * p[0][k][c];
-        s1 += ww[k] * p[1][k][c];
-      }
-      sum[c] = w0 * s0 + w1 * s1;
-    }
+    const Float4 blended = Add(Scale(w0, s0), Scale(w1, s1));
+    Float4Store(sum, blended);
     return FromChroma(OpacityOf(lengthWorld * tauBar), sum);
   }
 
@@ -304,12 +305,33 @@ private:
   // blends share one 64-byte line (3 times out of 4) and no division is
   // left for the lookup.
   static constexpr int ChromaBlock = 4;
+  // Floats per entry of a chroma block: ChromaBlock slices of (r, g, b, w).
+  static constexpr std::size_t ChromaLine = ChromaBlock * 4;
+  // Entry (0, 0) of slice r; entry (i, j) is ChromaLine (i N + j) floats on.
+  const float* ChromaSlice(int r) const
+  {
+    const unsigned slice = static_cast<unsigned>(r);
+    return this->Chroma.get() +
+      (static_cast<std::size_t>(slice / ChromaBlock) * this->N * this->N) * ChromaLine +
+      (slice % ChromaBlock) * 4;
+  }
   const float* ChromaEntry(int r, int i, int j) const
   {
-    const std::size_t block = static_cast<std::size_t>(r / ChromaBlock);
-    return this->Chroma.get() +
-      (((block * this->N + i) * this->N + j) * ChromaBlock + r % ChromaBlock) * 4;
+    return this->ChromaSlice(r) + (static_cast<std::size_t>(i) * this->N + j) * ChromaLine;
   }
+
+  // Four floats as one vector (GCC/Clang vector extension: SSE on x86-64),
+  // element-wise operations only, so each lane rounds as scalar code would.
+  using Float4 = float __attribute__((vector_size(16)));
+  static Float4 Float4Load(const float* p)
+  {
+    Float4 v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  }
+  static void Float4Store(float* p, Float4 v) { std::memcpy(p, &v, sizeof v); }
+  static Float4 Scale(float w, Float4 v) { return Float4{ w, w, w, w } * v; }
+  static Float4 Add(Float4 a, Float4 b) { return a + b; }
 
   struct AlignedDelete
   {
