@@ -125,6 +125,7 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , QuantizationMode(IMPROVED_QUANTIZATION)
   , PreintegrationMode(ACCURATE_PREINTEGRATION)
   , FractionalLookup(true)
+  , MergeTransparentIntervals(true)
   , PatchSize(8)
   , EarlyTerminationOpacity(0.999)
   , NumberOfThreads(0)
@@ -507,6 +508,8 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   settings.Tolerances.num = this->ToleranceNumber;
   settings.Tolerances.range = this->ToleranceRange *
     (impl.TransferFunction.GetScalarMax() - impl.TransferFunction.GetScalarMin());
+  settings.Tolerances.transparency =
+    this->MergeTransparentIntervals ? &impl.TransferFunction : nullptr;
   apv::CompositorSettings compositing;
   compositing.TerminationOpacity = this->EarlyTerminationOpacity;
   const apv::Compositor compositor = preintegrated
@@ -706,6 +709,7 @@ void vtkAdaptivePreintegratedVolumeMapper::PrintSelf(ostream& os, vtkIndent inde
   os << indent << "PreintegrationMode: "
      << (this->PreintegrationMode == PAPER_PREINTEGRATION ? "Paper" : "Accurate") << "\n";
   os << indent << "FractionalLookup: " << this->FractionalLookup << "\n";
+  os << indent << "MergeTransparentIntervals: " << this->MergeTransparentIntervals << "\n";
   os << indent << "PatchSize: " << this->PatchSize << "\n";
   os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";

@@ -137,6 +137,18 @@ public:
   ///@}
 
   ///@{
+  /// Adaptive sampling: merge intervals whose values all fall where the
+  /// transfer function is fully transparent, whatever ToleranceRange,
+  /// ToleranceNumber and monotonicity say, and do not subdivide such cell
+  /// pieces (default on). Exact: such an interval composites to nothing
+  /// either way; only ToleranceDepth still bounds it. Off: the paper's
+  /// merging, which samples transparent air like anything else.
+  vtkSetMacro(MergeTransparentIntervals, bool);
+  vtkGetMacro(MergeTransparentIntervals, bool);
+  vtkBooleanMacro(MergeTransparentIntervals, bool);
+  ///@}
+
+  ///@{
   /// Cells per patch along each axis (default 8). Patches are the unit of
   /// sampling packages and of empty-space skipping: a patch whose value
   /// range is fully transparent is not sampled. On the default CT scene 8
@@ -202,6 +214,7 @@ protected:
   int QuantizationMode;
   int PreintegrationMode;
   bool FractionalLookup;
+  bool MergeTransparentIntervals;
   int PatchSize;
   double EarlyTerminationOpacity;
   int NumberOfThreads;

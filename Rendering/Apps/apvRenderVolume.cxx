@@ -9,7 +9,7 @@
 //                   [--tolerance-depth VOXELS] [--tolerance-number N]
 //                   [--tolerance-range FRACTION] [--quantization paper|improved]
 //                   [--preintegration paper|accurate] [--patch-size CELLS]
-//                   [--fractional-lookup 0|1]
+//                   [--fractional-lookup 0|1] [--merge-transparent 0|1]
 //                   [--compositing preintegrated|post-classification]
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
@@ -59,6 +59,7 @@ struct Options
   std::string Preintegration = "accurate";
   int PatchSize = 0;         // 0: the mapper's default
   int FractionalLookup = -1; // < 0: the mapper's default
+  int MergeTransparent = -1; // < 0: the mapper's default
   std::string Compositing = "preintegrated";
 };
 
@@ -68,7 +69,11 @@ struct Options
     << "apvRenderVolume: " << problem << "\n"
     << "usage: apvRenderVolume --scene cranium|ironprot|ml [--file PATH] [--output PREFIX]\n"
        "         [--size WxH] [--mapper apv|fixedpoint] [--sampling adaptive|uniform]\n"
-       "         [--sample-distance D] [--threads N] [--repeat N] [--points N]\n";
+       "         [--sample-distance D] [--threads N] [--repeat N] [--points N]\n"
+       "         [--tolerance-depth VOXELS] [--tolerance-number N] [--tolerance-range FRACTION]\n"
+       "         [--quantization paper|improved] [--preintegration paper|accurate]\n"
+       "         [--patch-size CELLS] [--fractional-lookup 0|1] [--merge-transparent 0|1]\n"
+       "         [--compositing preintegrated|post-classification]\n";
   std::exit(2);
 }
 
@@ -129,6 +134,8 @@ Options Parse(int argc, char* argv[])
         o.Compositing = value();
       else if (a == "--fractional-lookup")
         o.FractionalLookup = std::stoi(value());
+      else if (a == "--merge-transparent")
+        o.MergeTransparent = std::stoi(value());
       else
         Usage("unknown option " + a);
     }
@@ -179,6 +186,8 @@ int main(int argc, char* argv[])
           : vtkAdaptivePreintegratedVolumeMapper::POST_CLASSIFICATION_COMPOSITING);
       if (options.FractionalLookup >= 0)
         ours->SetFractionalLookup(options.FractionalLookup != 0);
+      if (options.MergeTransparent >= 0)
+        ours->SetMergeTransparentIntervals(options.MergeTransparent != 0);
       if (options.PatchSize > 0)
         ours->SetPatchSize(options.PatchSize);
       if (options.ToleranceRange >= 0.0)

@@ -29,6 +29,7 @@
 #include "ExtremalPoints.h"
 #include "RayCellCubic.h"
 #include "Sample.h"
+#include "TransferFunctionTable.h"
 
 #include <algorithm>
 #include <array>
@@ -50,6 +51,16 @@ struct AdaptiveTolerances
   int num;
   /// Maximum |s(end) - s(start)| of a merged interval, in scalar units.
   double range;
+  /// Optional: the transfer function, so that its fully transparent scalar
+  /// ranges get no samples they do not need. While all the values of a
+  /// merged interval stay in such a range (RangeHasOpacity false), tol.num,
+  /// tol.range and monotonicity do not apply and extremal points are not
+  /// kept: the interval composites to nothing whatever the field does inside
+  /// it, and so does the linear ramp between its ends. A monotone cell piece
+  /// whose values are all transparent is not subdivided. Pieces that reach
+  /// an opaque value are sampled exactly as without it; tol.depth still
+  /// bounds every interval. Null: the paper's merging.
+  const TransferFunctionTable* transparency = nullptr;
 };
 
 /// Appends to `out` the adaptive sampling points of `ray` inside `patch`,
@@ -502,6 +513,9 @@ private:
       this->W.Put(ta, value);
       this->TS = ta;
       this->VS = value;
+      this->Lo = value;
+      this->Hi = value;
+      this->Mixed = false;
       this->N = 0;
       this->D = 0;
       this->State = Valid;
@@ -524,6 +538,11 @@ private:
     if (dir == 0 || !(std::fabs(delta) > this->Tol.range) || !(this->Tol.range > 0.0))
     {
       return;
+    }
+    if (this->Tol.transparency &&
+      !this->Tol.transparency->RangeHasOpacity(c.c0 + std::min(q0, q1), c.c0 + std::max(q0, q1)))
+    {
+      return; // a monotone piece: its values lie between those of its ends
     }
     const double pieces = std::min(kMaxSubdivision, std::ceil(std::fabs(delta) / this->Tol.range));
     const int m = static_cast<int>(pieces);
@@ -578,14 +597,28 @@ private:
   // Written as selects rather than branches (see SampleWriter).
   void Interval(double tQ, double vQ, int dir, bool forced)
   {
-    const bool compatible = (this->D == 0) | (dir == 0) | (this->D == dir);
-    const bool fits = (this->N < this->Tol.num) & (tQ - this->TS <= this->Tol.depth) &
-      (std::fabs(vQ - this->VS) <= this->Tol.range);
+    const bool compatible = (!this->Mixed) & ((this->D == 0) | (dir == 0) | (this->D == dir));
+    const bool deep = tQ - this->TS <= this->Tol.depth;
+    const bool fits =
+      (this->N < this->Tol.num) & deep & (std::fabs(vQ - this->VS) <= this->Tol.range);
     // N == 0: [S, P] is empty (a run just started), nothing to emit.
-    const bool emit = (this->N > 0) & (this->PForced | !compatible | !fits);
+    bool emit = (this->N > 0) & (this->PForced | !compatible | !fits);
+    const double lo = std::min(this->Lo, vQ);
+    const double hi = std::max(this->Hi, vQ);
+    bool mixed = this->Mixed;
+    if (emit && deep && this->Tol.transparency && !this->Tol.transparency->RangeHasOpacity(lo, hi))
+    {
+      // [S, Q] is transparent throughout: merge whatever the other rules
+      // say; it may now be non-monotone (through P, an extremum).
+      emit = false;
+      mixed = mixed | this->PForced | !compatible;
+    }
     this->W.Put(this->TP, this->VP, emit);
     this->TS = emit ? this->TP : this->TS;
     this->VS = emit ? this->VP : this->VS;
+    this->Lo = emit ? std::min(this->VP, vQ) : lo;
+    this->Hi = emit ? std::max(this->VP, vQ) : hi;
+    this->Mixed = (!emit) & mixed;
     this->N = emit ? 1 : this->N + 1;
     this->D = (emit | (this->D == 0)) ? dir : this->D;
     this->TP = tQ;
@@ -607,6 +640,11 @@ private:
   double VS = 0.0;
   double TP = 0.0;
   double VP = 0.0;
+  // The value range of [S, P], and whether it is not monotone (merged
+  // through an extremum inside a transparent range).
+  double Lo = 0.0;
+  double Hi = 0.0;
+  bool Mixed = false;
   bool PForced = false;
   int N = 0;
   int D = 0;

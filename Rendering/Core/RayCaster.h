@@ -71,16 +71,7 @@ struct RayScratch
 /// are skipped.
 inline bool RangeHasOpacity(const TransferFunctionTable& tf, double lo, double hi)
 {
-  const int first = static_cast<int>(std::floor(tf.FractionalIndex(lo)));
-  const int last = std::min(tf.Size() - 1, static_cast<int>(std::ceil(tf.FractionalIndex(hi))));
-  for (int k = std::max(0, first); k <= last; ++k)
-  {
-    if (tf.Opacity(k) > 0.0)
-    {
-      return true;
-    }
-  }
-  return false;
+  return tf.RangeHasOpacity(lo, hi);
 }
 
 /// Casts `ray` (in the volume's index space, t in world units) over

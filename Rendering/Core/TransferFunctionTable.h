@@ -133,6 +133,13 @@ public:
       this->Prefix[k] =
         this->Prefix[k - 1] + 0.5 * (this->Extinctions[k - 1] + this->Extinctions[k]);
     }
+    // Entries with opacity before k, so that RangeHasOpacity costs O(1).
+    this->OpaqueBefore.resize(n + 1);
+    this->OpaqueBefore[0] = 0;
+    for (std::size_t k = 0; k < n; ++k)
+    {
+      this->OpaqueBefore[k + 1] = this->OpaqueBefore[k] + (this->Opacities[k] > 0.0 ? 1 : 0);
+    }
   }
 
   int Size() const { return static_cast<int>(this->Opacities.size()); }
@@ -145,6 +152,24 @@ public:
   double Opacity(int k) const { return this->Opacities[k]; }
   /// tau_k per world unit (from the clamped opacity).
   double Extinction(int k) const { return this->Extinctions[k]; }
+
+  /// Whether any scalar in [lo, hi] (lo <= hi) has non-zero opacity. Colour
+  /// and extinction are piecewise linear between entries, so the entries
+  /// bracketing the range decide: those from floor(x(lo)) to ceil(x(hi)).
+  /// O(1). Scalars outside the range clamp to its ends, as everywhere.
+  bool RangeHasOpacity(double lo, double hi) const
+  {
+    if (this->OpaqueBefore.empty())
+    {
+      return false; // no entries
+    }
+    const double xlo = this->FractionalIndex(lo);
+    const double xhi = this->FractionalIndex(hi);
+    const int first = static_cast<int>(xlo); // floor: x >= 0
+    int last = static_cast<int>(xhi);
+    last += static_cast<double>(last) < xhi ? 1 : 0; // ceil
+    return this->OpaqueBefore[last + 1] - this->OpaqueBefore[first] > 0;
+  }
 
   /// x in [0, n-1]; see the class documentation for clamping and NaN.
   double FractionalIndex(double s) const
@@ -261,6 +286,7 @@ private:
   std::vector<double> Opacities;
   std::vector<double> Extinctions;
   std::vector<double> Prefix;
+  std::vector<int> OpaqueBefore;
   double Min = 0.0;
   double Max = 1.0;
   double Unit = 1.0;

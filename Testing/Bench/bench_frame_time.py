@@ -76,6 +76,7 @@ def main():
         for r in (1 / 256, 1 / 16, 1 / 4):
             results.append(go(f"apv-adaptive-range-{r:.4f}", ["--sampling", "adaptive", "--tolerance-range", str(r)]))
         results.append(go("apv-adaptive-quantised-lookup", ["--sampling", "adaptive", "--fractional-lookup", "0"]))
+        results.append(go("apv-adaptive-paper-merging", ["--sampling", "adaptive", "--merge-transparent", "0"]))
         results.append(go("apv-adaptive-paper-table", ["--sampling", "adaptive", "--quantization", "paper",
                                                       "--preintegration", "paper"]))
         results.append(go("apv-uniform-0.5-post-classification", ["--sampling", "uniform", "--sample-distance", str(step),

@@ -750,6 +750,110 @@ TEST(PatchSampler, AllTolerancesTogether)
 // On a linear ramp nothing but the tolerances can keep a sample, so each
 // tolerance alone must merge maximally: the cell interval following each
 // interior sample would break it.
+// Merging through transparent ranges (AdaptiveTolerances::transparency).
+// A transfer function over [0, 1] with opacity 0 on [0, 0.45] and on
+// [0.7, 0.8]; the random field's values are in [0, 1].
+apv::TransferFunctionTable PartlyTransparentTF()
+{
+  const int n = 41;
+  std::vector<std::array<double, 3>> colors(n, { 0.8, 0.6, 0.4 });
+  std::vector<double> opacities(n);
+  for (int k = 0; k < n; ++k)
+  {
+    const double x = k / (n - 1.0);
+    opacities[k] = (x <= 0.45 || (x >= 0.7 && x <= 0.8)) ? 0.0 : 0.5;
+  }
+  return apv::TransferFunctionTable(colors, opacities, 0.0, 1.0);
+}
+
+// Every segment that breaks tol.num, tol.range or monotonicity lies where
+// the transfer function is transparent throughout (so it composites to
+// nothing, like the samples it replaces); tol.depth and everything else
+// CheckCommon verifies hold for all; and fewer samples are needed.
+TEST(PatchSampler, TransparentRangesAreMergedWhateverTheOtherTolerances)
+{
+  const Grid<double> g = RandomGrid(5, { 7, 5, 9 });
+  const apv::TransferFunctionTable tf = PartlyTransparentTF();
+  const AdaptiveTolerances plain{ 3.0, 4, 0.05 };
+  AdaptiveTolerances aware = plain;
+  aware.transparency = &tf;
+  const double slack = 1e-9;
+  Expect e;
+  e.ValueTol = 1e-9;
+  RayMaker maker(21, g.Cells);
+  long plainSamples = 0, awareSamples = 0, transparentSegments = 0;
+  for (int n = 0; n < 5000; ++n)
+  {
+    const RayCase rc = maker.Next(n % NumRayKinds);
+    const SampleList s = Adaptive(g, rc, aware);
+    CheckCommon(g, rc, s, e);
+    for (std::size_t i = 0; i + 1 < s.size(); ++i)
+    {
+      const long double a = s[i].depth, b = s[i + 1].depth;
+      const auto cr = Crossings(g.Cells, rc.Ray, a, b);
+      const auto v = Dense(g, rc.Ray, a, b, cr);
+      const long double lo = *std::min_element(v.begin(), v.end());
+      const long double hi = *std::max_element(v.begin(), v.end());
+      if (!cr.empty())
+      {
+        ASSERT_LE(static_cast<double>(b - a), plain.depth * (1 + 1e-12) + 1e-12) << "segment " << i;
+      }
+      const bool withinTolerances = MonotoneViolation(v) <= slack &&
+        (cr.empty() ||
+          (static_cast<long>(cr.size()) + 1 <= plain.num &&
+            static_cast<double>(hi - lo) <= plain.range + slack));
+      if (!withinTolerances)
+      {
+        ++transparentSegments;
+        ASSERT_FALSE(
+          tf.RangeHasOpacity(static_cast<double>(lo) + slack, static_cast<double>(hi) - slack))
+          << "segment " << i << " of ray " << n << " values [" << static_cast<double>(lo) << ", "
+          << static_cast<double>(hi) << "]";
+      }
+    }
+    if (HasFatalFailure())
+    {
+      FAIL() << "ray " << n << " kind " << rc.Kind;
+    }
+    awareSamples += static_cast<long>(s.size());
+    plainSamples += static_cast<long>(Adaptive(g, rc, plain).size());
+  }
+  std::cout << "transparent merging: " << awareSamples << " samples instead of " << plainSamples
+            << ", " << transparentSegments << " segments merged past the tolerances\n";
+  EXPECT_GT(transparentSegments, 0);
+  EXPECT_LT(awareSamples, plainSamples);
+}
+
+// With nothing transparent the samples are the paper's, to the bit; with
+// everything transparent (and no depth limit) a patch is its entry and exit.
+TEST(PatchSampler, TransparentMergingChangesNothingElse)
+{
+  const Grid<double> g = RandomGrid(6, { 6, 8, 5 });
+  const std::vector<std::array<double, 3>> colors(16, { 1.0, 1.0, 1.0 });
+  const apv::TransferFunctionTable opaque(colors, std::vector<double>(16, 0.3), 0.0, 1.0);
+  const apv::TransferFunctionTable clear(colors, std::vector<double>(16, 0.0), 0.0, 1.0);
+  const AdaptiveTolerances plain{ 2.0, 5, 0.05 };
+  AdaptiveTolerances withOpaque = plain;
+  withOpaque.transparency = &opaque;
+  AdaptiveTolerances withClear{ kInf, 5, 0.05 };
+  withClear.transparency = &clear;
+  RayMaker maker(22, g.Cells);
+  for (int n = 0; n < 3000; ++n)
+  {
+    const RayCase rc = maker.Next(n % NumRayKinds);
+    const SampleList a = Adaptive(g, rc, plain);
+    const SampleList b = Adaptive(g, rc, withOpaque);
+    ASSERT_EQ(a.size(), b.size()) << "ray " << n;
+    for (std::size_t i = 0; i < a.size(); ++i)
+    {
+      ASSERT_EQ(a[i].depth, b[i].depth) << "ray " << n << " sample " << i;
+      ASSERT_EQ(a[i].value, b[i].value) << "ray " << n << " sample " << i;
+    }
+    const SampleList c = Adaptive(g, rc, withClear);
+    ASSERT_TRUE(c.empty() || c.size() == 2) << "ray " << n << ": " << c.size() << " samples";
+  }
+}
+
 TEST(PatchSampler, EachToleranceIsTightOnARamp)
 {
   const Grid<double> g = MakeGrid<double>(

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 #include <vector>
 
@@ -72,6 +74,41 @@ TEST(RayCaster, RangeHasOpacityLooksAtTheBracketingEntries)
   // Just below the first opaque entry: the piecewise-linear extinction is
   // already non-zero between the last transparent and the first opaque entry.
   EXPECT_TRUE(apv::RangeHasOpacity(tf, 0.5, 0.505));
+}
+
+// The O(1) query (prefix counts of opaque entries) against a scan of the
+// bracketing entries, on random tables with runs of zero opacity, for ranges
+// inside, across and outside the scalar range.
+TEST(RayCaster, RangeHasOpacityMatchesAScanOfTheEntries)
+{
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int table = 0; table < 50; ++table)
+  {
+    const int n = 2 + static_cast<int>(u(rng) * 40);
+    std::vector<std::array<double, 3>> colors(n, { 0.5, 0.5, 0.5 });
+    std::vector<double> opacities(n);
+    for (int k = 0; k < n; ++k)
+    {
+      opacities[k] = u(rng) < 0.6 ? 0.0 : u(rng);
+    }
+    const apv::TransferFunctionTable tf(colors, opacities, -2.0, 3.0);
+    for (int q = 0; q < 400; ++q)
+    {
+      double lo = -3.0 + 7.0 * u(rng);
+      double hi = lo + (u(rng) < 0.3 ? 0.0 : 2.0 * u(rng) * u(rng));
+      const double xlo = tf.FractionalIndex(lo);
+      const double xhi = tf.FractionalIndex(hi);
+      bool scan = false;
+      for (int k = static_cast<int>(std::floor(xlo)); k <= static_cast<int>(std::ceil(xhi)); ++k)
+      {
+        scan = scan || opacities[k] > 0.0;
+      }
+      ASSERT_EQ(tf.RangeHasOpacity(lo, hi), scan)
+        << "table " << table << " [" << lo << ", " << hi << "]";
+    }
+  }
+  EXPECT_FALSE(apv::TransferFunctionTable().RangeHasOpacity(0.0, 1.0)); // no entries
 }
 
 TEST(RayCaster, ConstantMediumMatchesTheAnalyticOpacityForBothSamplers)
