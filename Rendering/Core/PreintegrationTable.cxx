@@ -32,6 +32,8 @@ void PreintegrationTable::Build(
     throw std::invalid_argument(
       "PreintegrationTable::Build: NormalisationLength must be finite and > 0");
   }
+  // Not usable from here until the end: an allocation below may throw.
+  this->Built = false;
   const int n = tf.Size();
   const int q = settings.Quantizer.GetNumberOfSlices();
   const bool improved = settings.Quantizer.GetMode() == DepthQuantizerMode::Improved;
@@ -66,7 +68,6 @@ void PreintegrationTable::Build(
     }
   }
   // Recorded before filling: should a thread fail the table is unusable anyway.
-  this->Built = false;
   this->TF = tf;
   this->Settings = settings;
   this->InvNormalisationLength = 1.0 / settings.NormalisationLength;
