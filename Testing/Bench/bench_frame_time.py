@@ -42,6 +42,31 @@ def rmse(a, b):
     return float(np.sqrt(np.mean((x - y) ** 2)))
 
 
+def plot(results, scene, threads, path):
+    """Accuracy against frame time; points numbered, names in the legend
+    (labels next to the points overlap where configurations are close)."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib missing: no plot", file=sys.stderr)
+        return
+    fig, ax = plt.subplots(figsize=(8.5, 4.5))
+    for i, r in enumerate(results, 1):
+        marker = "s" if r["name"].startswith("fixed") else ("o" if "uniform" in r["name"] else "^")
+        ax.scatter(r["seconds"], r["rmse"], marker=marker, label=f"{i}: {r['name']}")
+        ax.annotate(str(i), (r["seconds"], r["rmse"]), fontsize=8, xytext=(4, 3),
+                    textcoords="offset points")
+    ax.set_xlabel("frame time (s)")
+    ax.set_ylabel("RMSE against fine reference")
+    ax.set_yscale("log")
+    ax.set_title(f"{scene}: accuracy against time ({threads} threads)")
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--build", default="build")
@@ -53,7 +78,14 @@ def main():
     p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--voxel", type=float, default=0.9570312, help="smallest voxel spacing")
     p.add_argument("--quick", action="store_true", help="fewer configurations (for ctest)")
+    p.add_argument("--replot", action="store_true",
+                   help="only redraw the plot from the frame-time.json in --out")
     o = p.parse_args()
+    if o.replot:
+        with open(os.path.join(o.out, "frame-time.json")) as f:
+            saved = json.load(f)
+        plot(saved["results"], saved["scene"], saved["threads"], os.path.join(o.out, "frame-time.png"))
+        return
     os.makedirs(o.out, exist_ok=True)
     renderer = os.path.join(o.build, "bin", "apvRenderVolume")
     step = 0.5 * o.voxel
@@ -95,23 +127,7 @@ def main():
     with open(os.path.join(o.out, "frame-time.md"), "w") as f:
         f.write(table + "\n")
     print(table)
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(6, 4))
-        for r in results:
-            marker = "s" if r["name"].startswith("fixed") else ("o" if "uniform" in r["name"] else "^")
-            ax.scatter(r["seconds"], r["rmse"], marker=marker)
-            ax.annotate(r["name"], (r["seconds"], r["rmse"]), fontsize=7)
-        ax.set_xlabel("frame time (s)")
-        ax.set_ylabel("RMSE against fine reference")
-        ax.set_yscale("log")
-        ax.set_title(f"{o.scene}: accuracy against time ({o.threads} threads)")
-        fig.tight_layout()
-        fig.savefig(os.path.join(o.out, "frame-time.png"), dpi=110)
-    except ImportError:
-        print("matplotlib missing: no plot", file=sys.stderr)
+    plot(results, o.scene, o.threads, os.path.join(o.out, "frame-time.png"))
 
 
 if __name__ == "__main__":
