@@ -15,17 +15,17 @@ set_target_properties(apv_rendering_core PROPERTIES POSITION_INDEPENDENT_CODE ON
 target_link_libraries(apv_rendering_core PUBLIC Threads::Threads PRIVATE apv_core_warnings)
 
 # A second copy of the preintegration build kernel for x86-64-v3 CPUs (AVX2,
-# FMA), chosen at run time; the baseline copy serves every other CPU. It is an
-# object library so that Testing/Unit can check its object file: any inline
-# function it emitted out of line (a weak symbol) could be picked by the
-# linker for the whole library and run AVX2 code on a CPU without it.
+# FMA), chosen at run time; the baseline copy serves every other CPU. The
+# file raises the instruction set with a pragma for the kernel only; it is
+# an object library so that Testing/Unit can check its object file: an
+# inline function emitted there out of line with AVX2 code (a weak symbol)
+# could be picked by the linker for the whole library.
 include(CheckCXXCompilerFlag)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   check_cxx_compiler_flag("-march=x86-64-v3" APV_COMPILER_HAS_X86_64_V3)
   if(APV_COMPILER_HAS_X86_64_V3)
     add_library(apv_kernel_x86_64_v3 OBJECT PreintegrationKernelX86V3.cxx)
     target_include_directories(apv_kernel_x86_64_v3 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_compile_options(apv_kernel_x86_64_v3 PRIVATE -march=x86-64-v3)
     set_target_properties(apv_kernel_x86_64_v3 PROPERTIES POSITION_INDEPENDENT_CODE ON)
     target_link_libraries(apv_kernel_x86_64_v3 PRIVATE apv_core_warnings)
     target_sources(apv_rendering_core PRIVATE $<TARGET_OBJECTS:apv_kernel_x86_64_v3>)

@@ -8,6 +8,12 @@
 #ifndef APV_PREINTEGRATION_KERNEL
 #error "define APV_PREINTEGRATION_KERNEL before including PreintegrationKernel.txx"
 #endif
+// APV_PREINTEGRATION_WIDE: 1 where the includer raised the instruction set to
+// x86-64-v3 (AVX2 and FMA; GCC does not define __AVX2__ for a target pragma
+// in C++), 0 for the baseline.
+#ifndef APV_PREINTEGRATION_WIDE
+#error "define APV_PREINTEGRATION_WIDE (0 or 1) before including PreintegrationKernel.txx"
+#endif
 
 #include "PreintegrationKernel.h"
 
@@ -319,12 +325,12 @@ inline BinOptics IntegrateBin(
   return o;
 }
 
-#if defined(__AVX2__)
+#if APV_PREINTEGRATION_WIDE
 // ---------------------------------------------------------------------------
 // IntegrateBin for four thicknesses at once (the four slices of a block), in
 // vectors of doubles, with the same branches as lane-wise selects; a branch
 // no lane takes is skipped. The results equal IntegrateBin's to rounding.
-// Only built where AVX2 is enabled: with SSE2 alone the 32-byte vectors are
+// Only built with APV_PREINTEGRATION_WIDE (AVX2 and FMA): with SSE2 alone the 32-byte vectors are
 // split and shuffled through memory, slower than four scalar calls.
 // ---------------------------------------------------------------------------
 using VD = double __attribute__((vector_size(32)));
@@ -756,7 +762,7 @@ int FillElements(const BuildContext& ctx, const SliceBlock& b, int d, ElementLan
     return n;
   }
 
-#if defined(__AVX2__)
+#if APV_PREINTEGRATION_WIDE
   ThicknessLanes thickness;
   for (int t = 0; t < kLanes; ++t)
   {
@@ -790,7 +796,7 @@ int FillElements(const BuildContext& ctx, const SliceBlock& b, int d, ElementLan
       x.B[3] = Splat(1.0f);
       continue;
     }
-#if defined(__AVX2__)
+#if APV_PREINTEGRATION_WIDE
     BinOpticsLanes o;
     IntegrateBinLanes(*ctx.Phi, *ctx.Series, bin, thickness, o);
     const VF alpha = __builtin_convertvector(o.Alpha, VF);

@@ -41,7 +41,8 @@ void PreintegrationTable::Build(
   // chroma table, so there the entries are kept only on request.
   const bool storeEntries = !improved || this->StoreEntries;
   const std::size_t size = storeEntries ? static_cast<std::size_t>(q) * n * n * 4 : 0;
-  if (size != this->Size)
+  // Also when the storage is gone although the size matches (a moved-from table).
+  if (size != this->Size || (size > 0 && !this->Data))
   {
     this->Data.reset(); // free first: two full tables need not coexist
     this->Size = 0;
@@ -56,7 +57,7 @@ void PreintegrationTable::Build(
   const int blocks = (q + ChromaBlock - 1) / ChromaBlock;
   const std::size_t chromaSize =
     improved ? static_cast<std::size_t>(blocks) * n * n * ChromaBlock * 4 : 0;
-  if (chromaSize != this->ChromaSize)
+  if (chromaSize != this->ChromaSize || (chromaSize > 0 && !this->Chroma))
   {
     this->Chroma.reset();
     this->ChromaSize = 0;

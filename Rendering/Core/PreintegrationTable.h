@@ -109,7 +109,8 @@ public:
   void Build(
     const TransferFunctionTable& tf, const PreintegrationSettings& settings, int numThreads = 0);
 
-  bool IsBuilt() const { return this->Built; }
+  /// A moved-from table is not built (its storage went with the move).
+  bool IsBuilt() const { return this->Built && (this->Data || this->Chroma); }
 
   /// Keep the RGBA entries (GetSlice, GetEntry) in the improved depth mode
   /// too, where the lookup does not read them: for tests and inspection.

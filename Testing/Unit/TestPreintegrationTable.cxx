@@ -16,6 +16,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace
@@ -536,6 +537,33 @@ TEST(PreintegrationTable, LookupsDoNotDependOnThreadsOrStoredEntries)
     PreintegrationTable paper;
     paper.Build(tf, paperDepth, 2);
     EXPECT_TRUE(paper.HasEntries());
+  }
+}
+
+// A moved-from table has lost its storage: it must say so, and a rebuild
+// must allocate again (it used to keep the stale sizes and write nowhere).
+TEST(PreintegrationTable, AMovedFromTableIsNotBuiltAndRebuildsCleanly)
+{
+  const TransferFunctionTable tf = MakeTF(RandomTF(24, 43u, 1.0));
+  for (DepthQuantizerMode depth : { DepthQuantizerMode::Improved, DepthQuantizerMode::Paper })
+  {
+    const PreintegrationSettings settings = Settings(PreintegrationMode::Accurate, 10.0, depth);
+    PreintegrationTable a;
+    a.Build(tf, settings, 1);
+    PreintegrationTable b(std::move(a));
+    EXPECT_TRUE(b.IsBuilt());
+    EXPECT_FALSE(a.IsBuilt()); // NOLINT(bugprone-use-after-move): what is tested
+    EXPECT_TRUE(a.NeedsRebuild(tf, settings));
+    a.Build(tf, settings, 1);
+    ASSERT_TRUE(a.IsBuilt());
+    for (double front : { 0.0, 0.2, 0.77 })
+    {
+      EXPECT_EQ(a.Lookup(front, 0.9, 0.3), b.Lookup(front, 0.9, 0.3));
+    }
+    PreintegrationTable c;
+    c = std::move(b);
+    EXPECT_FALSE(b.IsBuilt()); // NOLINT(bugprone-use-after-move)
+    EXPECT_EQ(c.Lookup(0.2, 0.9, 0.3), a.Lookup(0.2, 0.9, 0.3));
   }
 }
 
