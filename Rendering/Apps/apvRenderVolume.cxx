@@ -223,6 +223,7 @@ int main(int argc, char* argv[])
     apvScenes::PlaceCamera(scene, renderer);
 
     std::vector<double> seconds;
+    double tableSeconds = 0.0;
     for (int r = 0; r < options.Repeat; ++r)
     {
       // Move the camera a hair each time so every frame is a real render.
@@ -231,6 +232,12 @@ int main(int argc, char* argv[])
       timer->StartTimer();
       window->Render();
       timer->StopTimer();
+      if (r == 0 && options.Mapper == "apv")
+      {
+        // The table is built in the first frame only (the camera moves do
+        // not change it), so that is the frame whose build time counts.
+        tableSeconds = ours->GetLastTableBuildSeconds();
+      }
       // Whole frames for both mappers: casting, compositing and drawing.
       seconds.push_back(timer->GetElapsedTime());
     }
@@ -259,7 +266,7 @@ int main(int argc, char* argv[])
       std::cout << "exr: " << exrFile << "\n";
       std::cout << "samples: " << ours->GetLastNumberOfSamples() << "\n";
       std::cout << "cast-seconds-last: " << ours->GetLastRenderSeconds() << "\n";
-      std::cout << "table-build-seconds: " << ours->GetLastTableBuildSeconds() << "\n";
+      std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
     }
     std::cout << "mapper: " << options.Mapper << "\n"
               << "threads: "
