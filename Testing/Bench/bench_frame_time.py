@@ -6,9 +6,11 @@ Runs apvRenderVolume for
   - our mapper with uniform sampling at the same step,
   - our mapper with adaptive sampling (default tolerances, and a sweep),
 all at the same image size and thread count, and a fine uniform reference
-(step 1/8 voxel) of our mapper. Reports the median whole-frame time of
---repeat frames and the RGB RMSE of each image against the reference, writes
-them as JSON and Markdown, and plots accuracy against time.
+(step 1/8 voxel) of our mapper. Runs every configuration --rounds times,
+interleaved, and reports the median over the rounds of each run's median
+whole-frame time (of --repeat frames), the spread of the rounds, and the RGB
+RMSE of each image against the reference; writes them as JSON and Markdown,
+and plots accuracy against time.
 
   Testing/Bench/bench_frame_time.py --build build --scene cranium \
       --file build/Data/cranium-int16-256x256x108.raw --out build/bench
@@ -56,9 +58,11 @@ def plot(results, scene, threads, path):
     for i, r in enumerate(results, 1):
         marker = "s" if r["name"].startswith("fixed") else ("o" if "uniform" in r["name"] else "^")
         ax.scatter(r["seconds"], r["rmse"], marker=marker, label=f"{i}: {r['name']}")
+        if "lowest" in r:
+            ax.plot([r["lowest"], r["highest"]], [r["rmse"], r["rmse"]], color="0.6", linewidth=1, zorder=0)
         ax.annotate(str(i), (r["seconds"], r["rmse"]), fontsize=8, xytext=(4, 3),
                     textcoords="offset points")
-    ax.set_xlabel("frame time (s)")
+    ax.set_xlabel("frame time (s; bars: lowest to highest round)")
     ax.set_ylabel("RMSE against fine reference")
     ax.set_yscale("log")
     ax.set_title(f"{scene}: accuracy against time ({threads} threads)")
@@ -75,7 +79,8 @@ def main():
     p.add_argument("--out", default="build/bench")
     p.add_argument("--size", default="800x800")
     p.add_argument("--threads", type=int, default=os.cpu_count())
-    p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--repeat", type=int, default=5, help="frames per run")
+    p.add_argument("--rounds", type=int, default=3, help="interleaved runs of every configuration")
     p.add_argument("--voxel", type=float, default=0.9570312, help="smallest voxel spacing")
     p.add_argument("--quick", action="store_true", help="fewer configurations (for ctest)")
     p.add_argument("--replot", action="store_true",
@@ -93,36 +98,57 @@ def main():
     def go(name, args, repeat=o.repeat):
         r = run(renderer, o.scene, o.file, os.path.join(o.out, name), o.size, o.threads, repeat, args)
         r["name"] = name
-        print(f"{name}: {r['seconds']:.3f} s", flush=True)
         return r
 
     reference = go("reference-uniform-0.125", ["--sampling", "uniform", "--sample-distance", str(0.125 * o.voxel)], 1)
-    results = [
-        go("fixedpoint-0.5", ["--mapper", "fixedpoint", "--sample-distance", str(step)]),
-        go("apv-uniform-0.5", ["--sampling", "uniform", "--sample-distance", str(step)]),
-        go("apv-adaptive-default", ["--sampling", "adaptive"]),
+    configs = [
+        ("fixedpoint-0.5", ["--mapper", "fixedpoint", "--sample-distance", str(step)]),
+        ("apv-uniform-0.5", ["--sampling", "uniform", "--sample-distance", str(step)]),
+        ("apv-adaptive-default", ["--sampling", "adaptive"]),
     ]
     if not o.quick:
         for s in (0.25, 1.0, 2.0):
-            results.append(go(f"apv-uniform-{s}", ["--sampling", "uniform", "--sample-distance", str(s * o.voxel)]))
+            configs.append((f"apv-uniform-{s}", ["--sampling", "uniform", "--sample-distance", str(s * o.voxel)]))
         for r in (1 / 256, 1 / 16, 1 / 4):
-            results.append(go(f"apv-adaptive-range-{r:.4f}", ["--sampling", "adaptive", "--tolerance-range", str(r)]))
-        results.append(go("apv-adaptive-quantised-lookup", ["--sampling", "adaptive", "--fractional-lookup", "0"]))
-        results.append(go("apv-adaptive-paper-merging", ["--sampling", "adaptive", "--merge-transparent", "0"]))
-        results.append(go("apv-adaptive-paper-table", ["--sampling", "adaptive", "--quantization", "paper",
-                                                      "--preintegration", "paper"]))
-        results.append(go("apv-uniform-0.5-post-classification", ["--sampling", "uniform", "--sample-distance", str(step),
-                                                                 "--compositing", "post-classification"]))
+            configs.append((f"apv-adaptive-range-{r:.4f}", ["--sampling", "adaptive", "--tolerance-range", str(r)]))
+        configs.append(("apv-adaptive-quantised-lookup", ["--sampling", "adaptive", "--fractional-lookup", "0"]))
+        configs.append(("apv-adaptive-paper-merging", ["--sampling", "adaptive", "--merge-transparent", "0"]))
+        configs.append(("apv-adaptive-paper-table", ["--sampling", "adaptive", "--quantization", "paper",
+                                                    "--preintegration", "paper"]))
+        configs.append(("apv-uniform-0.5-post-classification", ["--sampling", "uniform", "--sample-distance", str(step),
+                                                               "--compositing", "post-classification"]))
+    # Rounds: every configuration once per round, in the same order, so that
+    # a slow spell of this shared machine hits all of them alike instead of
+    # whichever happened to run then. Each run reports the median of its
+    # --repeat frames; the table gives the median over the rounds and the
+    # spread (lowest to highest run).
+    runs = {name: [] for name, _ in configs}
+    for k in range(o.rounds):
+        for name, args in configs:
+            r = go(name, args)
+            runs[name].append(r)
+            print(f"round {k + 1}/{o.rounds} {name}: {r['seconds']:.3f} s", flush=True)
+    results = []
+    for name, _ in configs:
+        seconds = sorted(r["seconds"] for r in runs[name])
+        r = dict(runs[name][-1])
+        r["runs"] = [x["seconds"] for x in runs[name]]
+        r["seconds"] = seconds[len(seconds) // 2]
+        r["lowest"] = seconds[0]
+        r["highest"] = seconds[-1]
+        results.append(r)
     for r in results:
         r["rmse"] = rmse(r["png"], reference["png"])
     with open(os.path.join(o.out, "frame-time.json"), "w") as f:
         json.dump({"scene": o.scene, "size": o.size, "threads": o.threads, "repeat": o.repeat,
-                   "reference": reference, "results": results}, f, indent=2)
-    lines = [f"Scene {o.scene}, {o.size} pixels, {o.threads} threads, median of {o.repeat} frames; "
-             f"RMSE of RGB in [0, 1] against our uniform render at 1/8 voxel.", "",
-             "| configuration | frame time (s) | samples | RMSE |", "| --- | ---: | ---: | ---: |"]
+                   "rounds": o.rounds, "reference": reference, "results": results}, f, indent=2)
+    lines = [f"Scene {o.scene}, {o.size} pixels, {o.threads} threads; frame time: median over {o.rounds} "
+             f"interleaved rounds of the median of {o.repeat} frames, spread from the lowest to the highest "
+             f"round; RMSE of RGB in [0, 1] against our uniform render at 1/8 voxel.", "",
+             "| configuration | frame time (s) | spread (s) | samples | RMSE |", "| --- | ---: | ---: | ---: | ---: |"]
     for r in results:
-        lines.append(f"| {r['name']} | {r['seconds']:.3f} | {r['samples'] or '-'} | {r['rmse']:.4f} |")
+        lines.append(f"| {r['name']} | {r['seconds']:.3f} | {r['lowest']:.2f}-{r['highest']:.2f} | "
+                     f"{r['samples'] or '-'} | {r['rmse']:.4f} |")
     table = "\n".join(lines)
     with open(os.path.join(o.out, "frame-time.md"), "w") as f:
         f.write(table + "\n")
