@@ -2,6 +2,7 @@
 #include "Compositor.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace apv
@@ -129,6 +130,29 @@ bool Compositor::Composite(const Sample* samples, std::size_t count, RayAccumula
   if (this->Method == CompositingMethod::Preintegrated)
   {
     const PreintegrationTable& table = *this->Table;
+    const PreintegrationSettings& settings = table.GetSettings();
+    if (settings.Quantizer.GetMode() == DepthQuantizerMode::Improved && settings.FractionalIndex)
+    {
+      // Segments come in order: the back sample of one is the front of the
+      // next, so each sample is prepared once (kept by its value; NaN never
+      // gets here), and the depth blend is kept while the length repeats.
+      const TransferFunctionTable& tf = table.GetTransferFunction();
+      TransferFunctionTable::IndexPoint kept = tf.Prepare(0.0);
+      double keptValue = std::numeric_limits<double>::quiet_NaN();
+      PreintegrationTable::DepthBlendCache blend;
+      return CompositeSegments(samples, count, acc, threshold,
+        [&](double front, double back, double length, double* out)
+        {
+          const TransferFunctionTable::IndexPoint f = front == keptValue ? kept : tf.Prepare(front);
+          kept = tf.Prepare(back);
+          keptValue = back;
+          const RGBA e = table.LookupPrepared(f, kept, length, blend);
+          out[0] = e[0];
+          out[1] = e[1];
+          out[2] = e[2];
+          out[3] = e[3];
+        });
+    }
     return CompositeSegments(samples, count, acc, threshold,
       [&table](double front, double back, double length, double* out)
       {

@@ -215,14 +215,43 @@ public:
       return FromChroma(alpha, sum);
     }
 
-    const double xf = this->TF.FractionalIndex(front);
-    const double xb = this->TF.FractionalIndex(back);
-    const double tauBar = this->TF.MeanExtinction(xf, xb);
+    DepthBlendCache cache;
+    return this->LookupPrepared(
+      this->TF.Prepare(front), this->TF.Prepare(back), lengthWorld, cache);
+  }
+
+  /// The depth blend of the last segment length, kept by a caller that looks
+  /// up many segments (uniform sampling repeats one length).
+  struct DepthBlendCache
+  {
+    double Length = -1.0;
+    DepthQuantizer::Blend Blend{ 0, 0, 0.0 };
+  };
+
+  /**
+   * Lookup() in the improved mode with the fractional index, from prepared
+   * scalars (TransferFunctionTable::Prepare): the compositor prepares each
+   * sample once for the two segments it bounds, and keeps the depth blend
+   * of the last length. The same result as Lookup(), to the bit.
+   */
+  RGBA LookupPrepared(const TransferFunctionTable::IndexPoint& front,
+    const TransferFunctionTable::IndexPoint& back, double lengthWorld, DepthBlendCache& cache) const
+  {
+    float sum[4];
+    const double xf = front.X;
+    const double xb = back.X;
+    const double tauBar = this->TF.MeanExtinction(front, back);
     if (!(tauBar > 0.0))
     {
       return { 0.0f, 0.0f, 0.0f, 0.0f };
     }
-    const DepthQuantizer::Blend blend = quantizer.Interpolate(depth);
+    if (lengthWorld != cache.Length)
+    {
+      cache.Blend =
+        this->Settings.Quantizer.Interpolate(lengthWorld * this->InvNormalisationLength);
+      cache.Length = lengthWorld;
+    }
+    const DepthQuantizer::Blend& blend = cache.Blend;
     const float w1 = static_cast<float>(blend.Weight1);
     const float w0 = 1.0f - w1;
     // Bilinear in (front index, back - front): a constant segment (xb == xf)

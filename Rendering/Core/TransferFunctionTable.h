@@ -243,6 +243,37 @@ public:
     return (this->IntegralTo(k1, f1) - this->IntegralTo(k0, f0)) / (x1 - x0);
   }
 
+  /// A scalar prepared once for the two segments it bounds along a ray:
+  /// its fractional index, bin and offset in the bin, and the integral of the
+  /// extinction up to it.
+  struct IndexPoint
+  {
+    double X;
+    int K;
+    double F;
+    double Integral;
+  };
+  IndexPoint Prepare(double s) const
+  {
+    IndexPoint p;
+    p.X = this->FractionalIndex(s);
+    this->Split(p.X, p.K, p.F);
+    p.Integral = this->IntegralTo(p.K, p.F);
+    return p;
+  }
+  /// MeanExtinction(a.X, b.X) from prepared points, to the bit.
+  double MeanExtinction(const IndexPoint& a, const IndexPoint& b) const
+  {
+    const IndexPoint& lo = b.X < a.X ? b : a;
+    const IndexPoint& hi = b.X < a.X ? a : b;
+    if (lo.K == hi.K)
+    {
+      const double f = 0.5 * (lo.F + hi.F);
+      return this->Extinctions[lo.K] + f * (this->Extinctions[lo.K + 1] - this->Extinctions[lo.K]);
+    }
+    return (hi.Integral - lo.Integral) / (hi.X - lo.X);
+  }
+
   /// Exact mean extinction between integer indices i and j (either order).
   double MeanExtinction(int i, int j) const
   {

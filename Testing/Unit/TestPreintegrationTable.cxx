@@ -567,6 +567,34 @@ TEST(PreintegrationTable, AMovedFromTableIsNotBuiltAndRebuildsCleanly)
   }
 }
 
+// The compositor's path (scalars prepared once, the depth blend kept while
+// the length repeats) gives Lookup()'s result to the bit, also when the
+// cache is stale in length only and when lengths repeat.
+TEST(PreintegrationTable, PreparedLookupIsLookupToTheBit)
+{
+  const TransferFunctionTable tf = MakeTF(RandomTF(48, 47u, 1.0));
+  PreintegrationTable table;
+  table.Build(
+    tf, Settings(PreintegrationMode::Accurate, 25.0, DepthQuantizerMode::Improved, true), 2);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-0.1, 1.1); // also outside the range
+  PreintegrationTable::DepthBlendCache cache;
+  double length = 0.5;
+  for (int t = 0; t < 20000; ++t)
+  {
+    const double front = u(rng);
+    const double back = t % 7 == 0 ? front : u(rng);
+    if (t % 3 == 0)
+    {
+      length = 25.0 * std::pow(10.0, -6.0 * std::fabs(u(rng)));
+    }
+    const RGBA want = table.Lookup(front, back, length);
+    const RGBA got = table.LookupPrepared(tf.Prepare(front), tf.Prepare(back), length, cache);
+    ASSERT_EQ(want, got) << "t " << t << " front " << front << " back " << back << " length "
+                         << length;
+  }
+}
+
 TEST(PreintegrationTable, RecordsWhatItWasBuiltFrom)
 {
   const RawTF raw = RandomTF(32, 41u, 1.0);
