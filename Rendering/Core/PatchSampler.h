@@ -101,6 +101,10 @@ constexpr double kFlatNoise = 64.0 * std::numeric_limits<double>::epsilon();
 /// tol.range is tiny against the cell's value change.
 constexpr double kMaxSubdivision = 64.0;
 
+/// How far from its target value a cut point of Subdivide may land, as a
+/// fraction of the value step between cuts.
+constexpr double kCutTolerance = 1e-3;
+
 /// A ray clipped to a patch.
 struct ClippedRay
 {
@@ -544,8 +548,13 @@ private:
     {
       return; // a monotone piece: its values lie between those of its ends
     }
-    const double pieces = std::min(kMaxSubdivision, std::ceil(std::fabs(delta) / this->Tol.range));
+    // Cut points are found to within kCutTolerance of a step in value, so
+    // steps are planned that much smaller: every piece stays within
+    // tol.range.
+    const double pieces = std::min(kMaxSubdivision,
+      std::ceil(std::fabs(delta) / (this->Tol.range * (1.0 - 2.0 * kCutTolerance))));
     const int m = static_cast<int>(pieces);
+    const double valueTolerance = kCutTolerance * std::fabs(delta) / m;
     double lo = u0;
     double tLast = ta + u0 * len;
     for (int k = 1; k < m; ++k)
@@ -573,14 +582,14 @@ private:
           next = 0.5 * (a + b); // Newton left the bracket: bisect
         }
         // A cut point only has to split the value change about evenly (the
-        // sample's value is computed where the point lands), so 1e-9 of the
-        // cell is plenty; Newton gets there in a few steps.
-        const bool converged = std::fabs(next - u) <= 1e-9 || b - a <= 1e-9;
-        u = next;
-        if (converged)
+        // sample's value is computed where the point lands): stop when the
+        // value is within kCutTolerance of a step of its target, which
+        // Newton from the linear guess reaches in one or two steps.
+        if (std::fabs(f) <= valueTolerance || b - a <= 1e-9)
         {
           break;
         }
+        u = next;
       }
       const double t = ta + u * len;
       if (!(t > tLast && t < ta + u1 * len))

@@ -750,6 +750,45 @@ TEST(PatchSampler, AllTolerancesTogether)
 // On a linear ramp nothing but the tolerances can keep a sample, so each
 // tolerance alone must merge maximally: the cell interval following each
 // interior sample would break it.
+// Steep cells are cut by value (AdaptiveBuilder::Subdivide), so the value
+// range between any two consecutive samples, inside one cell interval too,
+// stays within tol.range: here every cell piece needs at most 50 cuts
+// (values in [0, 1], tol.range 0.02), below the limit of 64.
+TEST(PatchSampler, SteepCellsAreCutWithinTheRangeTolerance)
+{
+  const Grid<double> g = RandomGrid(8, { 6, 7, 5 });
+  const AdaptiveTolerances tol{ kInf, INT_MAX, 0.02 };
+  const double slack = 1e-9;
+  Expect e;
+  e.Monotone = true;
+  e.RangeSlack = slack;
+  RayMaker maker(23, g.Cells);
+  long segments = 0;
+  double widest = 0.0;
+  for (int n = 0; n < 4000; ++n)
+  {
+    const RayCase rc = maker.Next(n % NumRayKinds);
+    const SampleList s = Adaptive(g, rc, tol);
+    CheckCommon(g, rc, s, e);
+    for (std::size_t i = 0; i + 1 < s.size(); ++i)
+    {
+      const long double a = s[i].depth, b = s[i + 1].depth;
+      const auto v = Dense(g, rc.Ray, a, b, Crossings(g.Cells, rc.Ray, a, b));
+      const double range = static_cast<double>(
+        *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end()));
+      widest = std::max(widest, range);
+      ++segments;
+      ASSERT_LE(range, tol.range + slack) << "segment " << i << " of ray " << n;
+    }
+    if (HasFatalFailure())
+    {
+      FAIL() << "ray " << n << " kind " << rc.Kind;
+    }
+  }
+  std::cout << "subdivision: " << segments << " segments, widest value range " << widest
+            << " (tol.range " << tol.range << ")\n";
+}
+
 // Merging through transparent ranges (AdaptiveTolerances::transparency).
 // A transfer function over [0, 1] with opacity 0 on [0, 0.45] and on
 // [0.7, 0.8]; the random field's values are in [0, 1].
