@@ -256,6 +256,27 @@ std::vector<long double> Dense(const Grid<T>& g, const IndexRay& r, long double 
   return v;
 }
 
+// The true field between depths a and b along r: the cell faces crossed,
+// the dense values (Dense) and their range.
+struct FieldBetween
+{
+  std::vector<long double> Crossed;
+  std::vector<long double> Values;
+  long double Lo;
+  long double Hi;
+};
+
+template <typename T>
+FieldBetween Between(const Grid<T>& g, const IndexRay& r, long double a, long double b)
+{
+  FieldBetween f;
+  f.Crossed = Crossings(g.Cells, r, a, b);
+  f.Values = Dense(g, r, a, b, f.Crossed);
+  f.Lo = *std::min_element(f.Values.begin(), f.Values.end());
+  f.Hi = *std::max_element(f.Values.begin(), f.Values.end());
+  return f;
+}
+
 // Worst deviation of v from monotonicity (in the direction of v.back() -
 // v.front(); both directions when they are equal).
 long double MonotoneViolation(const std::vector<long double>& v)
@@ -589,9 +610,8 @@ void CheckCommon(const Grid<T>& g, const RayCase& rc, const SampleList& s, const
       {
         continue;
       }
-      const auto cr = Crossings(g.Cells, rc.Ray, s[i].depth, s[i + 1].depth);
-      const auto v = Dense(g, rc.Ray, s[i].depth, s[i + 1].depth, cr);
-      ASSERT_LE(static_cast<double>(MonotoneViolation(v)), e.RangeSlack)
+      const FieldBetween f = Between(g, rc.Ray, s[i].depth, s[i + 1].depth);
+      ASSERT_LE(static_cast<double>(MonotoneViolation(f.Values)), e.RangeSlack)
         << "not monotone between samples " << i << " and " << i + 1;
     }
   }
@@ -613,18 +633,16 @@ void CheckTolerances(const Grid<T>& g, const RayCase& rc, const SampleList& s,
       continue;
     }
     const long double a = s[i].depth, b = s[i + 1].depth;
-    const auto cr = Crossings(g.Cells, rc.Ray, a, b);
-    if (cr.empty())
+    const FieldBetween f = Between(g, rc.Ray, a, b);
+    if (f.Crossed.empty())
     {
       continue; // a single cell interval: no tolerance applies
     }
     ++multi;
     ASSERT_LE(static_cast<double>(b - a), tol.depth * (1 + 1e-12) + 1e-12) << "segment " << i;
-    ASSERT_LE(static_cast<long>(cr.size()) + 1, static_cast<long>(tol.num)) << "segment " << i;
-    const auto v = Dense(g, rc.Ray, a, b, cr);
-    const long double lo = *std::min_element(v.begin(), v.end());
-    const long double hi = *std::max_element(v.begin(), v.end());
-    ASSERT_LE(static_cast<double>(hi - lo), tol.range + slack) << "segment " << i;
+    ASSERT_LE(static_cast<long>(f.Crossed.size()) + 1, static_cast<long>(tol.num))
+      << "segment " << i;
+    ASSERT_LE(static_cast<double>(f.Hi - f.Lo), tol.range + slack) << "segment " << i;
   }
 }
 
@@ -772,10 +790,8 @@ TEST(PatchSampler, SteepCellsAreCutWithinTheRangeTolerance)
     CheckCommon(g, rc, s, e);
     for (std::size_t i = 0; i + 1 < s.size(); ++i)
     {
-      const long double a = s[i].depth, b = s[i + 1].depth;
-      const auto v = Dense(g, rc.Ray, a, b, Crossings(g.Cells, rc.Ray, a, b));
-      const double range = static_cast<double>(
-        *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end()));
+      const FieldBetween f = Between(g, rc.Ray, s[i].depth, s[i + 1].depth);
+      const double range = static_cast<double>(f.Hi - f.Lo);
       widest = std::max(widest, range);
       ++segments;
       ASSERT_LE(range, tol.range + slack) << "segment " << i << " of ray " << n;
@@ -829,10 +845,11 @@ TEST(PatchSampler, TransparentRangesAreMergedWhateverTheOtherTolerances)
     for (std::size_t i = 0; i + 1 < s.size(); ++i)
     {
       const long double a = s[i].depth, b = s[i + 1].depth;
-      const auto cr = Crossings(g.Cells, rc.Ray, a, b);
-      const auto v = Dense(g, rc.Ray, a, b, cr);
-      const long double lo = *std::min_element(v.begin(), v.end());
-      const long double hi = *std::max_element(v.begin(), v.end());
+      const FieldBetween f = Between(g, rc.Ray, a, b);
+      const auto& cr = f.Crossed;
+      const auto& v = f.Values;
+      const long double lo = f.Lo;
+      const long double hi = f.Hi;
       if (!cr.empty())
       {
         ASSERT_LE(static_cast<double>(b - a), plain.depth * (1 + 1e-12) + 1e-12) << "segment " << i;
