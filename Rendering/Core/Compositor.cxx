@@ -137,7 +137,7 @@ bool Compositor::Composite(const Sample* samples, std::size_t count, RayAccumula
       // next, so each sample is prepared once (kept by its value; NaN never
       // gets here), and the depth blend is kept while the length repeats.
       const TransferFunctionTable& tf = table.GetTransferFunction();
-      TransferFunctionTable::IndexPoint kept = tf.Prepare(0.0);
+      TransferFunctionTable::IndexPoint kept{}; // read only once keptValue is set
       double keptValue = std::numeric_limits<double>::quiet_NaN();
       PreintegrationTable::DepthBlendCache blend;
       return CompositeSegments(samples, count, acc, threshold,

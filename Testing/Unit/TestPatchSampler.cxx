@@ -55,6 +55,17 @@ struct Grid
   }
 };
 
+// The same grid with double values (same layout), to compare the sampler's
+// float and double instantiations.
+Grid<double> AsDouble(const Grid<float>& g)
+{
+  Grid<double> d;
+  d.Cells = g.Cells;
+  d.Strides = g.Strides;
+  d.Data.assign(g.Data.begin(), g.Data.end());
+  return d;
+}
+
 // Point (i, j, k) gets f(i, j, k). x fastest by default, z fastest on request
 // (the sampler must only rely on the strides).
 template <typename T, typename F>
@@ -1019,10 +1030,7 @@ TEST(PatchSampler, SampleValuesAreTrilinear)
   std::uniform_real_distribution<double> U(0.0, 1.0);
   const Grid<float> g = MakeGrid<float>(
     { 6, 7, 8 }, [&](int, int, int) { return 1000.0 + U(rng); }, true);
-  Grid<double> gd;
-  gd.Cells = g.Cells;
-  gd.Strides = g.Strides;
-  gd.Data.assign(g.Data.begin(), g.Data.end());
+  const Grid<double> gd = AsDouble(g);
   RayMaker maker(9, g.Cells);
   Expect e;
   e.Monotone = true;
@@ -1224,10 +1232,7 @@ TEST(PatchSampler, RandomNonFiniteCells)
       const double r = U(rng);
       return r < 0.03 ? kNaN : r < 0.05 ? (r < 0.04 ? kInf : -kInf) : U(rng);
     });
-  Grid<double> gd;
-  gd.Cells = g.Cells;
-  gd.Strides = g.Strides;
-  gd.Data.assign(g.Data.begin(), g.Data.end());
+  const Grid<double> gd = AsDouble(g);
   RayMaker maker(13, g.Cells);
   Expect e;
   e.Finite = false;
