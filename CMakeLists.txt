@@ -52,10 +52,14 @@ find_package(ParaView 5.11 REQUIRED COMPONENTS
 find_package(VTK 9.2 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem
   RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2
-  InteractionStyle IOImage IOLegacy TestingCore TestingRendering
+  InteractionStyle IOImage IOLegacy IOXML IOXMLParser TestingCore TestingRendering
   PATHS "${ParaView_DIR}/vtk" NO_DEFAULT_PATH)
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(OpenEXR REQUIRED)
+# Scene files: JSON, zfp streams, InVesalius projects (Rendering/Apps).
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(zfp 1.0 REQUIRED)
+find_package(LibArchive REQUIRED)
 
 # The plugin builds the two VTK modules (Rendering/, Filters/) through its
 # MODULE_FILES. paraview_plugin_build adds the folder of the scanned

@@ -18,6 +18,8 @@ project_packages=(
   paraview paraview-dev python3-paraview   # ParaView 5.11 with its VTK 9.2; pvbatch for tests
   libopenmpi-dev openmpi-bin                # MPI for the distributed mapper; mpiexec for tests
   libopenexr-dev                            # OpenEXR image output (OpenEXR::OpenEXR)
+  nlohmann-json3-dev libzfp-dev libarchive-dev  # scene files: JSON, zfp volumes, InVesalius projects
+  mricron-data                              # the brain MRI scene (ch2better.nii.gz)
   googletest libgtest-dev                   # unit tests (GTest::gtest_main; no gmock is used)
   libbenchmark-dev                          # micro benchmarks (benchmark::benchmark_main)
   xvfb xauth                                # an X server for rendering tests (xvfb-run)

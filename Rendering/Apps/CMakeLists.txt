@@ -1,10 +1,13 @@
 # Scenes shared by the command-line renderer, the regression tests and the
 # benchmarks, and the renderer itself (README command 1).
-add_library(apvScenes STATIC Scenes.cxx)
+# Scene files (SceneFile.cxx) read JSON with nlohmann-json, zfp streams with
+# the zfp library and InVesalius projects with libarchive (found at the top).
+add_library(apvScenes STATIC Scenes.cxx SceneFile.cxx)
 target_include_directories(apvScenes PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(apvScenes
   PUBLIC VTK::CommonCore VTK::CommonDataModel VTK::RenderingCore VTK::RenderingVolume
-  PRIVATE AdaptiveVolume::Filters VTK::IOLegacy VTK::IOImage apv_warnings)
+  PRIVATE AdaptiveVolume::Filters VTK::IOLegacy VTK::IOImage VTK::IOXML VTK::IOXMLParser
+    nlohmann_json::nlohmann_json zfp::zfp LibArchive::LibArchive apv_warnings)
 
 add_executable(apvRenderVolume apvRenderVolume.cxx)
 target_link_libraries(apvRenderVolume PRIVATE apvScenes

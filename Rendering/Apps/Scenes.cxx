@@ -7,6 +7,7 @@
 #include "vtkDataArray.h"
 #include "vtkDataSetReader.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
+#include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
 #include "vtkImageReader2.h"
 #include "vtkNew.h"
@@ -16,6 +17,7 @@
 #include "vtkStructuredPoints.h"
 #include "vtkVolumeProperty.h"
 
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -182,9 +184,27 @@ Scene MakeScene(const std::string& name, const std::string& file, int size)
 }
 
 //------------------------------------------------------------------------------
+Scene LoadSceneFile(const std::string& path)
+{
+  Scene scene;
+  scene.File = ReadSceneFile(path);
+  scene.Name = std::filesystem::path(path).stem().string();
+  scene.Image = ReadVolume(scene.File->Volume);
+  scene.Property = MakeVolumeProperty(scene.File->TransferFunction);
+  return scene;
+}
+
+//------------------------------------------------------------------------------
 void PlaceCamera(const Scene& scene, vtkRenderer* renderer)
 {
   vtkCamera* camera = renderer->GetActiveCamera();
+  if (scene.File)
+  {
+    ApplyCamera(scene.File->Camera, camera);
+    const std::array<double, 3>& b = scene.File->Background;
+    renderer->SetBackground(b[0], b[1], b[2]);
+    return;
+  }
   camera->SetFocalPoint(0.0, 0.0, 0.0);
   camera->SetPosition(scene.ViewFrom);
   camera->SetViewUp(scene.ViewUp);
@@ -207,6 +227,16 @@ void ConfigureFixedPoint(vtkFixedPointVolumeRayCastMapper* mapper, double step, 
   {
     mapper->SetNumberOfThreads(threads);
   }
+}
+
+//------------------------------------------------------------------------------
+void ConfigureGPU(vtkGPUVolumeRayCastMapper* mapper, double step)
+{
+  mapper->SetAutoAdjustSampleDistances(0);
+  mapper->SetLockSampleDistanceToInputSpacing(0);
+  mapper->SetSampleDistance(static_cast<float>(step));
+  mapper->SetImageSampleDistance(1.0f);
+  mapper->SetUseJittering(0);
 }
 
 } // namespace apvScenes

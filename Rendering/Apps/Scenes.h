@@ -6,13 +6,17 @@
 #ifndef apv_Scenes_h
 #define apv_Scenes_h
 
+#include "SceneFile.h"
+
 #include "vtkImageData.h" // For Scene::Image
 #include "vtkSmartPointer.h"
 #include "vtkVolumeProperty.h" // For Scene::Property
 
+#include <optional>
 #include <string>
 
 class vtkFixedPointVolumeRayCastMapper;
+class vtkGPUVolumeRayCastMapper;
 class vtkRenderer;
 
 namespace apvScenes
@@ -28,7 +32,14 @@ struct Scene
   double Azimuth = 0.0;   ///< then this camera azimuth (degrees)
   double Elevation = 0.0; ///< camera elevation (degrees)
   double Zoom = 1.0;
+  /// A scene file's explicit camera, image size and background; when set,
+  /// PlaceCamera uses it instead of the view direction above.
+  std::optional<SceneDescription> File;
 };
+
+/// The scene of a scene file (SceneFile.h): reads its volume. Throws
+/// SceneError naming the key or path.
+Scene LoadSceneFile(const std::string& path);
 
 /// The CT of a skull (InVesalius example, raw little-endian int16,
 /// 256 x 256 x 108, spacing 0.957 0.957 1.5 mm) with skin and bone.
@@ -45,13 +56,18 @@ Scene MakeMarschnerLobbScene(int points);
 Scene MakeScene(const std::string& name, const std::string& file, int size = 41);
 
 /// Resets the renderer's camera to look at the scene's volume from the
-/// scene's azimuth/elevation/zoom.
+/// scene's azimuth/elevation/zoom, or sets a scene file's camera.
 void PlaceCamera(const Scene& scene, vtkRenderer* renderer);
 
 /// Sets vtkFixedPointVolumeRayCastMapper to sample exactly every `step`
 /// (world units) on every pixel, with `threads` threads (0: its default), so
 /// that comparisons with our mapper use the same step and image.
 void ConfigureFixedPoint(vtkFixedPointVolumeRayCastMapper* mapper, double step, int threads = 0);
+
+/// Sets vtkGPUVolumeRayCastMapper (ParaView's default volume mapper, on
+/// Mesa llvmpipe where there is no GPU) to sample every `step` (world
+/// units), not locked to the spacing, not jittered, at full image size.
+void ConfigureGPU(vtkGPUVolumeRayCastMapper* mapper, double step);
 
 } // namespace apvScenes
 

@@ -3,7 +3,8 @@
 // writes a PNG and, for our mapper, an OpenEXR file with its extra channels.
 //
 //   apvRenderVolume --scene cranium --file matrix.dat --output out/cranium
-//                   [--size 800x800] [--mapper apv|fixedpoint]
+//   apvRenderVolume --scene-file Testing/Scenes/engine.json --output out/engine
+//                   [--size 800x800] [--mapper apv|fixedpoint|gpu]
 //                   [--sampling adaptive|uniform] [--sample-distance D]
 //                   [--threads N] [--repeat N] [--points N (ml)]
 //                   [--tolerance-depth VOXELS] [--tolerance-number N]
@@ -16,6 +17,7 @@
 
 #include "vtkCamera.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
+#include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
 #include "vtkNew.h"
 #include "vtkPNGWriter.h"
@@ -26,6 +28,8 @@
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 #include "vtkWindowToImageFilter.h"
+
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -43,9 +47,10 @@ struct Options
 {
   std::string Scene = "cranium";
   std::string File;
+  std::string SceneFile;
   std::string Output = "apv-render";
-  int Width = 800;
-  int Height = 800;
+  int Width = 0; // 0: the scene file's image size, else 800
+  int Height = 0;
   std::string Mapper = "apv";
   std::string Sampling = "adaptive";
   double SampleDistance = 0.0;
@@ -67,8 +72,9 @@ struct Options
 {
   std::cerr
     << "apvRenderVolume: " << problem << "\n"
-    << "usage: apvRenderVolume --scene cranium|ironprot|ml [--file PATH] [--output PREFIX]\n"
-       "         [--size WxH] [--mapper apv|fixedpoint] [--sampling adaptive|uniform]\n"
+    << "usage: apvRenderVolume (--scene cranium|ironprot|ml [--file PATH] | --scene-file JSON)\n"
+       "         [--output PREFIX] [--size WxH] [--mapper apv|fixedpoint|gpu]\n"
+       "         [--sampling adaptive|uniform]\n"
        "         [--sample-distance D] [--threads N] [--repeat N] [--points N]\n"
        "         [--tolerance-depth VOXELS] [--tolerance-number N] [--tolerance-range FRACTION]\n"
        "         [--quantization paper|improved] [--preintegration paper|accurate]\n"
@@ -95,6 +101,8 @@ Options Parse(int argc, char* argv[])
     {
       if (a == "--scene")
         o.Scene = value();
+      else if (a == "--scene-file")
+        o.SceneFile = value();
       else if (a == "--file")
         o.File = value();
       else if (a == "--output")
@@ -144,8 +152,8 @@ Options Parse(int argc, char* argv[])
       Usage("bad number after " + a);
     }
   }
-  if (o.Mapper != "apv" && o.Mapper != "fixedpoint")
-    Usage("--mapper is apv or fixedpoint, got '" + o.Mapper + "'");
+  if (o.Mapper != "apv" && o.Mapper != "fixedpoint" && o.Mapper != "gpu")
+    Usage("--mapper is apv, fixedpoint or gpu, got '" + o.Mapper + "'");
   if (o.Sampling != "adaptive" && o.Sampling != "uniform")
     Usage("--sampling is adaptive or uniform, got '" + o.Sampling + "'");
   if (o.Compositing != "preintegrated" && o.Compositing != "post-classification")
@@ -163,12 +171,21 @@ int main(int argc, char* argv[])
   const Options options = Parse(argc, argv);
   try
   {
-    apvScenes::Scene scene = apvScenes::MakeScene(options.Scene, options.File, options.Points);
+    apvScenes::Scene scene = options.SceneFile.empty()
+      ? apvScenes::MakeScene(options.Scene, options.File, options.Points)
+      : apvScenes::LoadSceneFile(options.SceneFile);
+    int width = options.Width, height = options.Height;
+    if (width == 0)
+    {
+      width = scene.File ? scene.File->ImageSize[0] : 800;
+      height = scene.File ? scene.File->ImageSize[1] : 800;
+    }
 
     vtkNew<vtkVolume> volume;
     volume->SetProperty(scene.Property);
     vtkNew<vtkAdaptivePreintegratedVolumeMapper> ours;
     vtkNew<vtkFixedPointVolumeRayCastMapper> fixedPoint;
+    vtkNew<vtkGPUVolumeRayCastMapper> gpu;
     if (options.Mapper == "apv")
     {
       ours->SetInputData(scene.Image);
@@ -202,21 +219,30 @@ int main(int argc, char* argv[])
     }
     else
     {
-      fixedPoint->SetInputData(scene.Image);
       double spacing[3];
       scene.Image->GetSpacing(spacing);
       const double step = options.SampleDistance > 0.0
         ? options.SampleDistance
         : 0.5 * std::min(spacing[0], std::min(spacing[1], spacing[2]));
-      apvScenes::ConfigureFixedPoint(fixedPoint, step, options.Threads);
-      volume->SetMapper(fixedPoint);
+      if (options.Mapper == "fixedpoint")
+      {
+        fixedPoint->SetInputData(scene.Image);
+        apvScenes::ConfigureFixedPoint(fixedPoint, step, options.Threads);
+        volume->SetMapper(fixedPoint);
+      }
+      else
+      {
+        gpu->SetInputData(scene.Image);
+        apvScenes::ConfigureGPU(gpu, step);
+        volume->SetMapper(gpu);
+      }
     }
 
     vtkNew<vtkRenderer> renderer;
-    renderer->SetBackground(0.0, 0.0, 0.0);
+    renderer->SetBackground(0.0, 0.0, 0.0); // a scene file's background is set by PlaceCamera
     renderer->AddVolume(volume);
     vtkNew<vtkRenderWindow> window;
-    window->SetSize(options.Width, options.Height);
+    window->SetSize(width, height);
     window->SetMultiSamples(0);
     window->AddRenderer(renderer);
     window->SetAlphaBitPlanes(1);
@@ -273,9 +299,17 @@ int main(int argc, char* argv[])
               << (options.Threads > 0 ? options.Threads
                                       : static_cast<int>(std::thread::hardware_concurrency()))
               << "\n"
-              << "image: " << options.Width << "x" << options.Height << "\n"
+              << "image: " << width << "x" << height << "\n"
               << "render-seconds-median: " << median << " (" << options.Repeat << " frames)\n"
-              << "render-seconds-first: " << seconds.front() << "\n";
+              << "render-seconds-first: " << seconds.front() << "\n"
+              << "render-seconds-all:";
+    for (double t : seconds)
+    {
+      std::cout << " " << t;
+    }
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    std::cout << "\npeak-resident-mb: " << usage.ru_maxrss / 1024.0 << "\n";
   }
   catch (const std::exception& e)
   {

@@ -36,7 +36,8 @@ set(other_tests
   TestAdaptiveVolumeMapperBadInput
   TestAdaptiveVolumeMapperTableRebuild
   TestAdaptiveVolumeMapperHardCases
-  TestAdaptiveVolumeMapperGeometry)
+  TestAdaptiveVolumeMapperGeometry
+  TestSceneFile)
 
 set(sources)
 foreach(test IN LISTS image_tests other_tests)
@@ -46,7 +47,7 @@ create_test_sourcelist(driver apvRenderTests.cxx ${sources})
 add_executable(apvRenderTests ${driver})
 target_link_libraries(apvRenderTests PRIVATE apvScenes AdaptiveVolume::Rendering AdaptiveVolume::Filters
   VTK::TestingRendering VTK::TestingCore VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2
-  VTK::IOImage VTK::InteractionStyle OpenEXR::OpenEXR apv_warnings)
+  VTK::IOImage VTK::IOLegacy VTK::IOXML VTK::InteractionStyle OpenEXR::OpenEXR zfp::zfp apv_warnings)
 vtk_module_autoinit(TARGETS apvRenderTests MODULES
   VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
 
@@ -54,6 +55,12 @@ foreach(test IN LISTS image_tests other_tests)
   add_test(NAME Render.${test}
     COMMAND apvRenderTests ${test}
       -D "${APV_SHARED_DATA}" -T "${temporary}" -V "${APV_BASELINES}/${test}.png"
-      --cranium "${APV_CRANIUM_RAW}")
+      --cranium "${APV_CRANIUM_RAW}" --scenes "${PROJECT_SOURCE_DIR}/Testing/Scenes")
   set_tests_properties(Render.${test} PROPERTIES LABELS render TIMEOUT 300)
 endforeach()
+
+# The command-line renderer on a scene file, good and bad.
+add_test(NAME Apps.RenderVolumeSceneFile
+  COMMAND bash "${PROJECT_SOURCE_DIR}/Testing/Apps/test-render-volume.sh"
+    $<TARGET_FILE:apvRenderVolume> "${PROJECT_SOURCE_DIR}/Testing/Scenes" "${temporary}")
+set_tests_properties(Apps.RenderVolumeSceneFile PROPERTIES LABELS render TIMEOUT 300)

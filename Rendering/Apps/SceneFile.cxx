@@ -1,0 +1,888 @@
+#include "SceneFile.h"
+
+#include "vtkMarschnerLobbSource.h"
+
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkCommand.h"
+#include "vtkDataArray.h"
+#include "vtkDataSetReader.h"
+#include "vtkImageReader2.h"
+#include "vtkMetaImageReader.h"
+#include "vtkNIFTIImageReader.h"
+#include "vtkNew.h"
+#include "vtkNrrdReader.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkStructuredPoints.h"
+#include "vtkXMLDataElement.h"
+#include "vtkXMLImageDataReader.h"
+#include "vtkXMLUtilities.h"
+
+#include <archive.h>
+#include <archive_entry.h>
+#include <nlohmann/json.hpp>
+#include <zfp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+
+namespace apvScenes
+{
+namespace
+{
+using Json = nlohmann::json;
+namespace fs = std::filesystem;
+
+/// Reads typed values out of one JSON object and names the key in every
+/// error: "scene.json: camera.position: expected an array of 3 numbers".
+class ObjectReader
+{
+public:
+  ObjectReader(const std::string& file, const std::string& prefix, const Json& object)
+    : File(file)
+    , Prefix(prefix)
+    , Object(object)
+  {
+    if (!object.is_object())
+    {
+      this->Fail(prefix.empty() ? "the document" : prefix.substr(0, prefix.size() - 1),
+        "expected a JSON object");
+    }
+  }
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const
+  {
+    throw SceneError(this->File + ": " + key + ": " + what);
+  }
+  std::string Name(const std::string& key) const { return this->Prefix + key; }
+
+  bool Has(const std::string& key) const
+  {
+    this->Known.insert(key);
+    return this->Object.contains(key);
+  }
+  const Json& Get(const std::string& key) const
+  {
+    if (!this->Has(key))
+    {
+      this->Fail(this->Name(key), "missing key");
+    }
+    return this->Object.at(key);
+  }
+
+  double Number(const std::string& key) const
+  {
+    const Json& v = this->Get(key);
+    if (!v.is_number() || !std::isfinite(v.get<double>()))
+    {
+      this->Fail(this->Name(key), "expected a finite number");
+    }
+    return v.get<double>();
+  }
+  double Number(const std::string& key, double fallback) const
+  {
+    return this->Has(key) ? this->Number(key) : fallback;
+  }
+  long long Integer(const std::string& key) const
+  {
+    const Json& v = this->Get(key);
+    if (!v.is_number_integer())
+    {
+      this->Fail(this->Name(key), "expected an integer");
+    }
+    return v.get<long long>();
+  }
+  bool Boolean(const std::string& key, bool fallback) const
+  {
+    if (!this->Has(key))
+    {
+      return fallback;
+    }
+    const Json& v = this->Get(key);
+    if (!v.is_boolean())
+    {
+      this->Fail(this->Name(key), "expected true or false");
+    }
+    return v.get<bool>();
+  }
+  std::string String(const std::string& key) const
+  {
+    const Json& v = this->Get(key);
+    if (!v.is_string())
+    {
+      this->Fail(this->Name(key), "expected a string");
+    }
+    return v.get<std::string>();
+  }
+  std::string String(const std::string& key, const std::string& fallback) const
+  {
+    return this->Has(key) ? this->String(key) : fallback;
+  }
+  template <std::size_t N>
+  std::array<double, N> Numbers(const std::string& key) const
+  {
+    return NumbersOf<N>(this->Get(key), this->Name(key));
+  }
+  template <std::size_t N>
+  std::array<double, N> NumbersOf(const Json& v, const std::string& name) const
+  {
+    const std::string what = "expected an array of " + std::to_string(N) + " finite numbers";
+    if (!v.is_array() || v.size() != N)
+    {
+      this->Fail(name, what);
+    }
+    std::array<double, N> out;
+    for (std::size_t i = 0; i < N; ++i)
+    {
+      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
+      {
+        this->Fail(name, what);
+      }
+      out[i] = v[i].get<double>();
+    }
+    return out;
+  }
+  template <std::size_t N>
+  std::array<int, N> Integers(const std::string& key, long long lo, long long hi) const
+  {
+    const Json& v = this->Get(key);
+    const std::string what = "expected an array of " + std::to_string(N) + " integers in [" +
+      std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    if (!v.is_array() || v.size() != N)
+    {
+      this->Fail(this->Name(key), what);
+    }
+    std::array<int, N> out;
+    for (std::size_t i = 0; i < N; ++i)
+    {
+      if (!v[i].is_number_integer() || v[i].get<long long>() < lo || v[i].get<long long>() > hi)
+      {
+        this->Fail(this->Name(key), what);
+      }
+      out[i] = static_cast<int>(v[i].get<long long>());
+    }
+    return out;
+  }
+  ObjectReader Child(const std::string& key) const
+  {
+    return ObjectReader(this->File, this->Name(key) + ".", this->Get(key));
+  }
+
+  /// Every key of the object must have been asked for: an unknown key is
+  /// most often a typo, which would otherwise change the image silently.
+  void RejectUnknownKeys() const
+  {
+    for (auto it = this->Object.begin(); it != this->Object.end(); ++it)
+    {
+      if (!this->Known.count(it.key()))
+      {
+        this->Fail(this->Name(it.key()), "unknown key");
+      }
+    }
+  }
+
+private:
+  std::string File;
+  std::string Prefix;
+  const Json& Object;
+  mutable std::set<std::string> Known;
+};
+
+struct TypeInfo
+{
+  const char* Name;
+  int VTKType;
+  int Bytes;
+};
+constexpr TypeInfo Types[] = { { "uint8", VTK_UNSIGNED_CHAR, 1 }, { "int8", VTK_SIGNED_CHAR, 1 },
+  { "uint16", VTK_UNSIGNED_SHORT, 2 }, { "int16", VTK_SHORT, 2 }, { "uint32", VTK_UNSIGNED_INT, 4 },
+  { "int32", VTK_INT, 4 }, { "uint64", VTK_UNSIGNED_LONG_LONG, 8 }, { "int64", VTK_LONG_LONG, 8 },
+  { "float32", VTK_FLOAT, 4 }, { "float64", VTK_DOUBLE, 8 } };
+
+const TypeInfo* FindType(const std::string& name)
+{
+  for (const TypeInfo& t : Types)
+  {
+    if (name == t.Name)
+    {
+      return &t;
+    }
+  }
+  return nullptr;
+}
+
+std::string TypeNames()
+{
+  std::string names;
+  for (const TypeInfo& t : Types)
+  {
+    names += names.empty() ? "" : ", ";
+    names += t.Name;
+  }
+  return names;
+}
+
+const char* const Formats[] = { "zfp", "raw", "vtk", "vti", "mhd", "nrrd", "nifti", "inv3",
+  "marschner-lobb" };
+
+std::string FormatFromExtension(const std::string& file)
+{
+  std::string name = fs::path(file).filename().string();
+  std::transform(name.begin(), name.end(), name.begin(), ::tolower);
+  auto ends = [&name](const std::string& s)
+  { return name.size() >= s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0; };
+  if (ends(".nii") || ends(".nii.gz"))
+    return "nifti";
+  if (ends(".nhdr"))
+    return "nrrd";
+  for (const char* format : Formats)
+  {
+    if (ends(std::string(".") + format))
+      return format;
+  }
+  return "";
+}
+
+/// Turns VTK errors of a reader into an exception naming the file.
+class ReaderErrors : public vtkCommand
+{
+public:
+  static ReaderErrors* New() { return new ReaderErrors; }
+  void Execute(vtkObject*, unsigned long, void* data) override
+  {
+    if (this->Text.empty() && data)
+    {
+      this->Text = static_cast<const char*>(data);
+    }
+  }
+  std::string Text;
+};
+
+[[noreturn]] void FailVolume(const std::string& file, const std::string& what)
+{
+  throw SceneError("volume file '" + file + "': " + what);
+}
+
+std::uintmax_t FileSize(const std::string& file)
+{
+  std::error_code error;
+  const std::uintmax_t size = fs::file_size(file, error);
+  if (error || !fs::is_regular_file(file))
+  {
+    FailVolume(file, "cannot be read (" + (error ? error.message() : "not a file") + ")");
+  }
+  return size;
+}
+
+std::vector<char> ReadWholeFile(const std::string& file)
+{
+  const std::uintmax_t size = FileSize(file);
+  std::vector<char> bytes(size);
+  std::ifstream in(file, std::ios::binary);
+  if (!in || !in.read(bytes.data(), static_cast<std::streamsize>(size)))
+  {
+    FailVolume(file, "cannot be read");
+  }
+  return bytes;
+}
+
+vtkSmartPointer<vtkImageData> NewImage(
+  const std::array<int, 3>& dims, int vtkType, vtkSmartPointer<vtkDataArray>& values)
+{
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetDimensions(dims[0], dims[1], dims[2]);
+  values.TakeReference(vtkDataArray::CreateDataArray(vtkType));
+  values->SetName("values");
+  values->SetNumberOfComponents(1);
+  values->SetNumberOfTuples(static_cast<vtkIdType>(dims[0]) * dims[1] * dims[2]);
+  image->GetPointData()->SetScalars(values);
+  return image;
+}
+
+/// Raw bytes (already read, header skipped) into an image of `dims`,
+/// swapped to the host's byte order.
+vtkSmartPointer<vtkImageData> ImageFromBytes(
+  const char* bytes, const std::array<int, 3>& dims, const TypeInfo& type, bool littleEndian)
+{
+  vtkSmartPointer<vtkDataArray> values;
+  vtkSmartPointer<vtkImageData> image = NewImage(dims, type.VTKType, values);
+  const std::size_t count = static_cast<std::size_t>(values->GetNumberOfTuples());
+  char* out = static_cast<char*>(values->GetVoidPointer(0));
+  std::memcpy(out, bytes, count * type.Bytes);
+  const bool hostLittle = []
+  {
+    const std::uint16_t one = 1;
+    char first;
+    std::memcpy(&first, &one, 1);
+    return first == 1;
+  }();
+  if (type.Bytes > 1 && hostLittle != littleEndian)
+  {
+    for (std::size_t i = 0; i < count; ++i)
+    {
+      std::reverse(out + i * type.Bytes, out + (i + 1) * type.Bytes);
+    }
+  }
+  return image;
+}
+
+std::size_t VoxelCount(const std::array<int, 3>& dims)
+{
+  return static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
+}
+
+vtkSmartPointer<vtkImageData> ReadRaw(const VolumeDescription& v, const TypeInfo& type)
+{
+  const std::uintmax_t size = FileSize(v.File);
+  const std::uintmax_t expected =
+    static_cast<std::uintmax_t>(v.HeaderBytes) + VoxelCount(*v.Dims) * type.Bytes;
+  if (size != expected)
+  {
+    FailVolume(v.File,
+      "holds " + std::to_string(size) + " bytes, but volume.dims and volume.type (" + v.Type +
+        ") with volume.header_bytes " + std::to_string(v.HeaderBytes) + " need " +
+        std::to_string(expected));
+  }
+  const std::vector<char> bytes = ReadWholeFile(v.File);
+  return ImageFromBytes(bytes.data() + v.HeaderBytes, *v.Dims, type, v.LittleEndian);
+}
+
+/// A headerless zfp stream in fixed-precision mode, as `zfp -z ... -p N`
+/// writes it (values x fastest).
+vtkSmartPointer<vtkImageData> ReadZfp(const VolumeDescription& v, const TypeInfo& type)
+{
+  if (type.VTKType != VTK_FLOAT && type.VTKType != VTK_DOUBLE)
+  {
+    throw SceneError("volume.type: a zfp stream holds float32 or float64, not " + v.Type);
+  }
+  const std::vector<char> bytes = ReadWholeFile(v.File);
+  const std::array<int, 3>& dims = *v.Dims;
+  vtkSmartPointer<vtkDataArray> values;
+  vtkSmartPointer<vtkImageData> image = NewImage(dims, type.VTKType, values);
+  const zfp_type zt = type.VTKType == VTK_FLOAT ? zfp_type_float : zfp_type_double;
+  std::unique_ptr<zfp_field, decltype(&zfp_field_free)> field(
+    zfp_field_3d(values->GetVoidPointer(0), zt, dims[0], dims[1], dims[2]), &zfp_field_free);
+  std::unique_ptr<zfp_stream, decltype(&zfp_stream_close)> zfp(
+    zfp_stream_open(nullptr), &zfp_stream_close);
+  zfp_stream_set_precision(zfp.get(), static_cast<unsigned>(v.ZfpPrecision));
+  // The decoder reads whole 64-bit words and trusts the stream to be long
+  // enough: decode from a zero-padded copy of the largest size these dims
+  // can take, then check how much of it the stream used.
+  const std::size_t maximum = zfp_stream_maximum_size(zfp.get(), field.get());
+  std::vector<std::uint64_t> buffer((std::max(maximum, bytes.size()) + 7) / 8 + 1, 0);
+  std::memcpy(buffer.data(), bytes.data(), bytes.size());
+  std::unique_ptr<bitstream, decltype(&stream_close)> stream(
+    stream_open(buffer.data(), buffer.size() * 8), &stream_close);
+  zfp_stream_set_bit_stream(zfp.get(), stream.get());
+  zfp_stream_rewind(zfp.get());
+  const std::size_t used = zfp_decompress(zfp.get(), field.get());
+  // The stream ends on a whole word; the file may or may not be padded to it.
+  const std::size_t fileWords = (bytes.size() + 7) / 8;
+  if (used == 0 || (used + 7) / 8 != fileWords)
+  {
+    FailVolume(v.File,
+      "holds " + std::to_string(bytes.size()) + " bytes, but a zfp stream of volume.dims " +
+        std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " +
+        std::to_string(dims[2]) + " " + v.Type + " at volume.zfp_precision " +
+        std::to_string(v.ZfpPrecision) + " takes " + std::to_string(used) +
+        " bytes: the dims, type or precision do not match the file");
+  }
+  return image;
+}
+
+/// Runs a VTK reader and returns its image, or throws with the reader's
+/// first error.
+template <typename Reader>
+vtkSmartPointer<vtkImageData> RunReader(Reader* reader, const std::string& file)
+{
+  FileSize(file); // names a missing file before the reader's own message does
+  vtkNew<ReaderErrors> errors;
+  reader->AddObserver(vtkCommand::ErrorEvent, errors);
+  reader->SetFileName(file.c_str());
+  reader->Update();
+  vtkImageData* image = vtkImageData::SafeDownCast(reader->GetOutputDataObject(0));
+  if (!errors->Text.empty())
+  {
+    std::string text = errors->Text;
+    text.erase(std::remove(text.begin(), text.end(), '\n'), text.end());
+    FailVolume(file, "the reader failed: " + text);
+  }
+  if (!image || image->GetNumberOfPoints() == 0)
+  {
+    FailVolume(file, "holds no image data");
+  }
+  auto copy = vtkSmartPointer<vtkImageData>::New();
+  copy->ShallowCopy(image);
+  return copy;
+}
+
+// InVesalius 3 projects: a gzip'd tar with main.plist (the matrix's dtype,
+// shape z y x, spacing x y z) and the raw matrix it names.
+std::map<std::string, std::string> ReadArchiveMembers(
+  const std::string& file, const std::vector<std::string>& names)
+{
+  std::unique_ptr<archive, decltype(&archive_read_free)> a(archive_read_new(), &archive_read_free);
+  archive_read_support_filter_all(a.get());
+  archive_read_support_format_all(a.get());
+  if (archive_read_open_filename(a.get(), file.c_str(), 1 << 16) != ARCHIVE_OK)
+  {
+    FailVolume(
+      file, std::string("cannot be opened as an archive: ") + archive_error_string(a.get()));
+  }
+  std::map<std::string, std::string> found;
+  archive_entry* entry = nullptr;
+  while (archive_read_next_header(a.get(), &entry) == ARCHIVE_OK)
+  {
+    const std::string name = fs::path(archive_entry_pathname(entry)).filename().string();
+    if (std::find(names.begin(), names.end(), name) == names.end())
+    {
+      continue;
+    }
+    std::string data(static_cast<std::size_t>(archive_entry_size(entry)), '\0');
+    const la_ssize_t got = archive_read_data(a.get(), data.data(), data.size());
+    if (got < 0 || static_cast<std::size_t>(got) != data.size())
+    {
+      FailVolume(file, "member " + name + " is truncated");
+    }
+    found[name] = std::move(data);
+  }
+  return found;
+}
+
+vtkXMLDataElement* PlistValue(vtkXMLDataElement* dict, const std::string& key)
+{
+  for (int i = 0; dict && i + 1 < dict->GetNumberOfNestedElements(); ++i)
+  {
+    vtkXMLDataElement* k = dict->GetNestedElement(i);
+    if (std::string(k->GetName()) == "key" && k->GetCharacterData() && key == k->GetCharacterData())
+    {
+      return dict->GetNestedElement(i + 1);
+    }
+  }
+  return nullptr;
+}
+
+vtkSmartPointer<vtkImageData> ReadInv3(VolumeDescription v)
+{
+  std::map<std::string, std::string> members = ReadArchiveMembers(v.File, { "main.plist" });
+  if (!members.count("main.plist"))
+  {
+    FailVolume(v.File, "is not an InVesalius 3 project (no main.plist)");
+  }
+  vtkSmartPointer<vtkXMLDataElement> plist;
+  plist.TakeReference(vtkXMLUtilities::ReadElementFromString(members["main.plist"].c_str()));
+  vtkXMLDataElement* dict = plist ? plist->FindNestedElementWithName("dict") : nullptr;
+  vtkXMLDataElement* matrix = PlistValue(dict, "matrix");
+  vtkXMLDataElement* dtype = PlistValue(matrix, "dtype");
+  vtkXMLDataElement* name = PlistValue(matrix, "filename");
+  vtkXMLDataElement* shape = PlistValue(matrix, "shape");
+  vtkXMLDataElement* spacing = PlistValue(dict, "spacing");
+  auto numbers = [](vtkXMLDataElement* array, std::array<double, 3>& out)
+  {
+    if (!array || array->GetNumberOfNestedElements() != 3)
+      return false;
+    for (int i = 0; i < 3; ++i)
+    {
+      const char* text = array->GetNestedElement(i)->GetCharacterData();
+      if (!text)
+        return false;
+      out[i] = std::atof(text);
+    }
+    return true;
+  };
+  std::array<double, 3> zyx{}, xyz{};
+  if (!dtype || !dtype->GetCharacterData() || !name || !name->GetCharacterData() ||
+    !numbers(shape, zyx) || !numbers(spacing, xyz))
+  {
+    FailVolume(v.File, "main.plist lacks the matrix dtype, filename, shape or spacing");
+  }
+  const std::array<int, 3> dims = { static_cast<int>(zyx[2]), static_cast<int>(zyx[1]),
+    static_cast<int>(zyx[0]) };
+  const TypeInfo* type = FindType(dtype->GetCharacterData());
+  if (!type)
+  {
+    FailVolume(v.File, std::string("matrix dtype '") + dtype->GetCharacterData() + "' unknown");
+  }
+  if (v.Dims && *v.Dims != dims)
+  {
+    throw SceneError("volume.dims do not match the project's matrix shape");
+  }
+  members = ReadArchiveMembers(v.File, { name->GetCharacterData() });
+  const std::string& raw = members[name->GetCharacterData()];
+  if (raw.size() != VoxelCount(dims) * type->Bytes)
+  {
+    FailVolume(v.File,
+      std::string("member ") + name->GetCharacterData() + " holds " + std::to_string(raw.size()) +
+        " bytes, not the " + std::to_string(VoxelCount(dims) * type->Bytes) +
+        " its shape and dtype need");
+  }
+  vtkSmartPointer<vtkImageData> image = ImageFromBytes(raw.data(), dims, *type, true);
+  image->SetSpacing(xyz.data());
+  return image;
+}
+
+vtkSmartPointer<vtkImageData> ReadMarschnerLobb(const VolumeDescription& v)
+{
+  vtkNew<vtkMarschnerLobbSource> source;
+  source->SetDimensions((*v.Dims)[0], (*v.Dims)[1], (*v.Dims)[2]);
+  if (!v.Type.empty())
+  {
+    source->SetOutputScalarType(VTKTypeOf(v.Type));
+  }
+  source->Update();
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->ShallowCopy(source->GetOutput());
+  return image;
+}
+
+} // namespace
+
+//------------------------------------------------------------------------------
+int VTKTypeOf(const std::string& type)
+{
+  const TypeInfo* t = FindType(type);
+  if (!t)
+  {
+    throw SceneError("volume.type: '" + type + "' is not one of " + TypeNames());
+  }
+  return t->VTKType;
+}
+
+//------------------------------------------------------------------------------
+SceneDescription ReadSceneFile(const std::string& path)
+{
+  std::ifstream in(path);
+  if (!in)
+  {
+    throw SceneError("scene file '" + path + "' cannot be read");
+  }
+  Json document;
+  try
+  {
+    document = Json::parse(in);
+  }
+  catch (const Json::parse_error& e)
+  {
+    throw SceneError(path + ": not valid JSON: " + e.what());
+  }
+  SceneDescription scene;
+  scene.Path = path;
+  const ObjectReader top(path, "", document);
+  scene.Description = top.String("description", "");
+
+  // volume
+  {
+    const ObjectReader vol = top.Child("volume");
+    VolumeDescription& v = scene.Volume;
+    v.Format = vol.String("format", "");
+    if (v.Format != "marschner-lobb" || vol.Has("file"))
+    {
+      const std::string file = vol.String("file");
+      const fs::path resolved = fs::path(file).is_absolute()
+        ? fs::path(file)
+        : fs::absolute(path).parent_path() / fs::path(file);
+      v.File = resolved.lexically_normal().string();
+      if (v.Format.empty())
+      {
+        v.Format = FormatFromExtension(file);
+        if (v.Format.empty())
+        {
+          vol.Fail(vol.Name("format"), "missing, and the extension of '" + file + "' names none");
+        }
+      }
+    }
+    if (std::find(std::begin(Formats), std::end(Formats), v.Format) == std::end(Formats))
+    {
+      vol.Fail(vol.Name("format"),
+        "'" + v.Format +
+          "' is not one of zfp, raw, vtk, vti, mhd, nrrd, nifti, inv3, "
+          "marschner-lobb");
+    }
+    const bool headerless = v.Format == "raw" || v.Format == "zfp";
+    if (headerless || vol.Has("type"))
+    {
+      v.Type = vol.String("type");
+      if (!FindType(v.Type))
+      {
+        vol.Fail(vol.Name("type"), "'" + v.Type + "' is not one of " + TypeNames());
+      }
+    }
+    if (headerless || v.Format == "marschner-lobb" || vol.Has("dims"))
+    {
+      v.Dims = vol.Integers<3>("dims", 1, 1 << 20);
+    }
+    if (v.Format == "zfp")
+    {
+      v.ZfpPrecision = static_cast<int>(vol.Integer("zfp_precision"));
+      if (v.ZfpPrecision < 1 || v.ZfpPrecision > 64)
+      {
+        vol.Fail(vol.Name("zfp_precision"), "expected an integer in [1, 64]");
+      }
+    }
+    if (v.Format == "raw")
+    {
+      const std::string order = vol.String("byte_order", "little");
+      if (order != "little" && order != "big")
+      {
+        vol.Fail(vol.Name("byte_order"), "expected \"little\" or \"big\"");
+      }
+      v.LittleEndian = order == "little";
+      v.HeaderBytes = vol.Has("header_bytes") ? vol.Integer("header_bytes") : 0;
+      if (v.HeaderBytes < 0)
+      {
+        vol.Fail(vol.Name("header_bytes"), "expected an integer >= 0");
+      }
+    }
+    if (vol.Has("origin"))
+    {
+      v.Origin = vol.Numbers<3>("origin");
+    }
+    if (vol.Has("spacing"))
+    {
+      v.Spacing = vol.Numbers<3>("spacing");
+      for (double s : *v.Spacing)
+      {
+        if (!(s > 0.0))
+        {
+          vol.Fail(vol.Name("spacing"), "every spacing must be > 0");
+        }
+      }
+    }
+    vol.RejectUnknownKeys();
+  }
+
+  if (top.Has("image_size"))
+  {
+    const std::array<int, 2> size = top.Integers<2>("image_size", 1, 16384);
+    scene.ImageSize = size;
+  }
+
+  // camera
+  {
+    const ObjectReader cam = top.Child("camera");
+    CameraDescription& c = scene.Camera;
+    c.Position = cam.Numbers<3>("position");
+    c.FocalPoint = cam.Numbers<3>("focal_point");
+    c.ViewUp = cam.Numbers<3>("view_up");
+    c.ViewAngle = cam.Number("view_angle", c.ViewAngle);
+    c.ParallelProjection = cam.Boolean("parallel_projection", false);
+    c.ParallelScale = cam.Number("parallel_scale", c.ParallelScale);
+    c.ClippingRange = cam.Numbers<2>("clipping_range");
+    if (!(c.ClippingRange[0] > 0.0 && c.ClippingRange[1] > c.ClippingRange[0]))
+    {
+      cam.Fail(cam.Name("clipping_range"), "expected 0 < near < far");
+    }
+    if (!(c.ViewAngle > 0.0 && c.ViewAngle < 180.0))
+    {
+      cam.Fail(cam.Name("view_angle"), "expected degrees in (0, 180)");
+    }
+    if (!(c.ParallelScale > 0.0))
+    {
+      cam.Fail(cam.Name("parallel_scale"), "expected a number > 0");
+    }
+    if (c.Position == c.FocalPoint)
+    {
+      cam.Fail(cam.Name("position"), "equals camera.focal_point: no view direction");
+    }
+    cam.RejectUnknownKeys();
+  }
+
+  // transfer_function
+  {
+    const ObjectReader tfr = top.Child("transfer_function");
+    TransferFunctionDescription& tf = scene.TransferFunction;
+    tf.ScalarOpacityUnitDistance = tfr.Number("scalar_opacity_unit_distance", 1.0);
+    if (!(tf.ScalarOpacityUnitDistance > 0.0))
+    {
+      tfr.Fail(tfr.Name("scalar_opacity_unit_distance"), "expected a number > 0");
+    }
+    auto points = [&tfr](const std::string& key, auto& out, double lo, double hi)
+    {
+      using Point = typename std::decay_t<decltype(out)>::value_type;
+      const Json& list = tfr.Get(key);
+      if (!list.is_array() || list.empty())
+      {
+        tfr.Fail(tfr.Name(key), "expected a non-empty array of points");
+      }
+      for (std::size_t i = 0; i < list.size(); ++i)
+      {
+        const std::string name = tfr.Name(key) + "[" + std::to_string(i) + "]";
+        const Point p = tfr.NumbersOf<std::tuple_size<Point>::value>(list[i], name);
+        for (std::size_t c = 1; c < p.size(); ++c)
+        {
+          if (!(p[c] >= lo && p[c] <= hi))
+          {
+            tfr.Fail(name, "values after the scalar must lie in [0, 1]");
+          }
+        }
+        if (!out.empty() && !(p[0] > out.back()[0]))
+        {
+          tfr.Fail(name, "scalars must increase from point to point");
+        }
+        out.push_back(p);
+      }
+    };
+    points("opacity_points", tf.OpacityPoints, 0.0, 1.0);
+    points("color_points", tf.ColorPoints, 0.0, 1.0);
+    for (const char* key :
+      { "shade", "ambient", "diffuse", "specular", "specular_power", "gradient_opacity_points" })
+    {
+      if (tfr.Has(key))
+      {
+        tfr.Fail(tfr.Name(key),
+          "shading and gradient opacity are not supported yet by this renderer; remove the key");
+      }
+    }
+    tfr.RejectUnknownKeys();
+  }
+
+  if (top.Has("background"))
+  {
+    scene.Background = top.Numbers<3>("background");
+    for (double b : scene.Background)
+    {
+      if (!(b >= 0.0 && b <= 1.0))
+      {
+        top.Fail("background", "expected three numbers in [0, 1]");
+      }
+    }
+  }
+  top.RejectUnknownKeys();
+  return scene;
+}
+
+//------------------------------------------------------------------------------
+vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v)
+{
+  vtkSmartPointer<vtkImageData> image;
+  const TypeInfo* type = v.Type.empty() ? nullptr : FindType(v.Type);
+  if (v.Format == "raw")
+  {
+    image = ReadRaw(v, *type);
+  }
+  else if (v.Format == "zfp")
+  {
+    image = ReadZfp(v, *type);
+  }
+  else if (v.Format == "inv3")
+  {
+    image = ReadInv3(v);
+  }
+  else if (v.Format == "marschner-lobb")
+  {
+    image = ReadMarschnerLobb(v);
+  }
+  else if (v.Format == "vtk")
+  {
+    vtkNew<vtkDataSetReader> reader;
+    image = RunReader(reader.GetPointer(), v.File);
+  }
+  else if (v.Format == "vti")
+  {
+    vtkNew<vtkXMLImageDataReader> reader;
+    image = RunReader(reader.GetPointer(), v.File);
+  }
+  else if (v.Format == "mhd")
+  {
+    vtkNew<vtkMetaImageReader> reader;
+    image = RunReader(reader.GetPointer(), v.File);
+  }
+  else if (v.Format == "nrrd")
+  {
+    vtkNew<vtkNrrdReader> reader;
+    image = RunReader(reader.GetPointer(), v.File);
+  }
+  else if (v.Format == "nifti")
+  {
+    vtkNew<vtkNIFTIImageReader> reader;
+    image = RunReader(reader.GetPointer(), v.File);
+  }
+  else
+  {
+    throw SceneError("volume.format: '" + v.Format + "' is not supported");
+  }
+
+  vtkDataArray* scalars = image->GetPointData()->GetScalars();
+  if (!scalars)
+  {
+    FailVolume(v.File, "holds no point scalars");
+  }
+  if (scalars->GetNumberOfComponents() != 1)
+  {
+    FailVolume(v.File,
+      "holds " + std::to_string(scalars->GetNumberOfComponents()) +
+        "-component scalars; the renderer takes one component");
+  }
+  int dims[3];
+  image->GetDimensions(dims);
+  if (v.Dims && ((*v.Dims)[0] != dims[0] || (*v.Dims)[1] != dims[1] || (*v.Dims)[2] != dims[2]))
+  {
+    FailVolume(v.File,
+      "is " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " +
+        std::to_string(dims[2]) + ", not the volume.dims of the scene");
+  }
+  if (type && scalars->GetDataType() != type->VTKType)
+  {
+    FailVolume(v.File,
+      std::string("holds ") + scalars->GetDataTypeAsString() + " scalars, not the volume.type " +
+        v.Type + " of the scene");
+  }
+  if (v.Origin)
+  {
+    image->SetOrigin(v.Origin->data());
+  }
+  if (v.Spacing)
+  {
+    image->SetSpacing(v.Spacing->data());
+  }
+  return image;
+}
+
+//------------------------------------------------------------------------------
+vtkSmartPointer<vtkVolumeProperty> MakeVolumeProperty(const TransferFunctionDescription& tf)
+{
+  vtkNew<vtkPiecewiseFunction> opacity;
+  for (const auto& p : tf.OpacityPoints)
+  {
+    opacity->AddPoint(p[0], p[1]);
+  }
+  vtkNew<vtkColorTransferFunction> color;
+  color->SetColorSpaceToRGB();
+  for (const auto& p : tf.ColorPoints)
+  {
+    color->AddRGBPoint(p[0], p[1], p[2], p[3]);
+  }
+  // Clamped outside the points, as SCENES.md says (VTK's default too).
+  opacity->ClampingOn();
+  color->ClampingOn();
+  auto property = vtkSmartPointer<vtkVolumeProperty>::New();
+  property->SetColor(color);
+  property->SetScalarOpacity(opacity);
+  property->SetScalarOpacityUnitDistance(tf.ScalarOpacityUnitDistance);
+  property->SetInterpolationTypeToLinear();
+  property->ShadeOff();
+  return property;
+}
+
+//------------------------------------------------------------------------------
+void ApplyCamera(const CameraDescription& c, vtkCamera* camera)
+{
+  camera->SetPosition(c.Position.data());
+  camera->SetFocalPoint(c.FocalPoint.data());
+  camera->SetViewUp(c.ViewUp.data());
+  camera->SetViewAngle(c.ViewAngle);
+  camera->SetParallelProjection(c.ParallelProjection);
+  camera->SetParallelScale(c.ParallelScale);
+  camera->SetClippingRange(c.ClippingRange[0], c.ClippingRange[1]);
+}
+
+} // namespace apvScenes
