@@ -34,6 +34,7 @@
 #include <cstdlib>
 #include <exception>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -120,6 +121,8 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , ToleranceDepth(4.0)
   , ToleranceNumber(8)
   , ToleranceRange(1.0 / 64.0)
+  , MergeCriterion(ERROR_BOUNDED_MERGING)
+  , ToleranceError(1e-3)
   , TransferFunctionSize(256)
   , DepthSlices(64)
   , QuantizationMode(IMPROVED_QUANTIZATION)
@@ -130,6 +133,9 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , EarlyTerminationOpacity(0.999)
   , NumberOfThreads(0)
   , LastNumberOfSamples(0)
+  , LastNumberOfCellVisits(0)
+  , LastNumberOfPatchVisits(0)
+  , LastNumberOfLinearPatchVisits(0)
   , LastRenderSeconds(0.0)
   , LastTableBuildSeconds(0.0)
   , NumberOfTableBuilds(0)
@@ -330,7 +336,7 @@ void vtkAdaptivePreintegratedVolumeMapper::UpdatePatches(vtkImageData* input, vt
       static_cast<std::ptrdiff_t>(dims[0]) * dims[1] };
     switch (scalars->GetDataType())
     {
-      vtkTemplateMacro(impl.Patches->ComputeRanges(apv::PatchView<VTK_TT>{
+      vtkTemplateMacro(impl.Patches->ComputeStatistics(apv::PatchView<VTK_TT>{
         static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)), strides, cells }));
       default:
         throw std::runtime_error(
@@ -368,6 +374,9 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   impl.SampleCount.assign(pixels, 0);
   impl.DrawDepth = 1e-6;
   this->LastNumberOfSamples = 0;
+  this->LastNumberOfCellVisits = 0;
+  this->LastNumberOfPatchVisits = 0;
+  this->LastNumberOfLinearPatchVisits = 0;
   if (pixels == 0)
   {
     return;
@@ -385,6 +394,13 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   apv::DepthQuantizerParameters slices;
   slices.Q = this->DepthSlices;
   const bool improved = this->QuantizationMode == IMPROVED_QUANTIZATION;
+  if (improved && slices.Q != 64 && slices.Q > slices.S + 1)
+  {
+    // The improved mode's slices only carry the colour (its opacity is
+    // exact at any depth): fewer slices span the paper's depths, from 1
+    // down to U^-S P^(S+1-64), at a coarser ratio.
+    slices.P = std::pow(slices.P, (63.0 - slices.S) / (slices.Q - 1.0 - slices.S));
+  }
   tableSettings.Quantizer = apv::DepthQuantizer(
     improved ? apv::DepthQuantizerMode::Improved : apv::DepthQuantizerMode::Paper, slices);
   tableSettings.FractionalIndex = improved && this->FractionalLookup;
@@ -504,12 +520,18 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   settings.Sampling = this->SamplingMethod == ADAPTIVE_SAMPLING ? apv::SamplingMethod::Adaptive
                                                                 : apv::SamplingMethod::Uniform;
   settings.Step = this->SampleDistance > 0.0 ? this->SampleDistance : 0.5 * minSpacing;
-  settings.Tolerances.depth = this->ToleranceDepth * minSpacing;
-  settings.Tolerances.num = this->ToleranceNumber;
-  settings.Tolerances.range = this->ToleranceRange *
+  settings.Tolerances.Depth = this->ToleranceDepth * minSpacing;
+  settings.Tolerances.Number = this->ToleranceNumber;
+  settings.Tolerances.Range = this->ToleranceRange *
     (impl.TransferFunction.GetScalarMax() - impl.TransferFunction.GetScalarMin());
-  settings.Tolerances.transparency =
-    this->MergeTransparentIntervals ? &impl.TransferFunction : nullptr;
+  const bool errorBounded = this->MergeCriterion == ERROR_BOUNDED_MERGING;
+  settings.Tolerances.Criterion =
+    errorBounded ? apv::MergeCriterion::ErrorBound : apv::MergeCriterion::PaperTolerances;
+  settings.Tolerances.Error = this->ToleranceError / minSpacing;
+  // The error bound needs the transfer function; the paper's merging uses
+  // it only to merge through transparent ranges.
+  settings.Tolerances.TransferFunction =
+    (errorBounded || this->MergeTransparentIntervals) ? &impl.TransferFunction : nullptr;
   apv::CompositorSettings compositing;
   compositing.TerminationOpacity = this->EarlyTerminationOpacity;
   const apv::Compositor compositor = preintegrated
@@ -527,12 +549,16 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     using T = std::remove_const_t<std::remove_pointer_t<decltype(values)>>;
     const apv::VolumeScene<T> scene{ apv::PatchView<T>{ values, strides, cells },
       impl.Patches.get(), &compositor, settings };
-    vtkSMPThreadLocal<apv::RayScratch> scratch;
+    vtkSMPThreadLocal<std::shared_ptr<apv::RayCaster<T>>> casters;
     vtkSMPThreadLocal<vtkIdType> samples(0);
     vtkSMPTools::For(0, static_cast<vtkIdType>(tilesX) * tilesY, 1,
       [&](vtkIdType first, vtkIdType last)
       {
-        apv::RayScratch& local = scratch.Local();
+        std::shared_ptr<apv::RayCaster<T>>& caster = casters.Local();
+        if (!caster)
+        {
+          caster = std::make_shared<apv::RayCaster<T>>(scene);
+        }
         vtkIdType& count = samples.Local();
         for (vtkIdType tile = first; tile < last; ++tile)
         {
@@ -566,7 +592,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
                 ray.origin[a] = nearLocal[a];
                 ray.direction[a] = (farLocal[a] - nearLocal[a]) / length;
               }
-              const apv::RayResult result = apv::TraceRay(scene, ray, 0.0, length, local);
+              const apv::RayResult result = caster->Trace(ray, 0.0, length);
               const std::size_t pixel = static_cast<std::size_t>(y) * width + x;
               std::copy(result.RGBA.begin(), result.RGBA.end(), impl.RGBA.begin() + 4 * pixel);
               impl.Depth[pixel] = static_cast<float>(result.FirstHitDepth);
@@ -579,6 +605,16 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     for (vtkIdType c : samples)
     {
       this->LastNumberOfSamples += c;
+    }
+    for (const std::shared_ptr<apv::RayCaster<T>>& caster : casters)
+    {
+      if (caster)
+      {
+        this->LastNumberOfCellVisits += static_cast<vtkIdType>(caster->GetCounters().Cells);
+        this->LastNumberOfPatchVisits += static_cast<vtkIdType>(caster->GetCounters().Patches);
+        this->LastNumberOfLinearPatchVisits +=
+          static_cast<vtkIdType>(caster->GetCounters().LinearPatches);
+      }
     }
   };
 
@@ -702,6 +738,10 @@ void vtkAdaptivePreintegratedVolumeMapper::PrintSelf(ostream& os, vtkIndent inde
   os << indent << "ToleranceDepth: " << this->ToleranceDepth << "\n";
   os << indent << "ToleranceNumber: " << this->ToleranceNumber << "\n";
   os << indent << "ToleranceRange: " << this->ToleranceRange << "\n";
+  os << indent
+     << "MergeCriterion: " << (this->MergeCriterion == PAPER_MERGING ? "Paper" : "ErrorBounded")
+     << "\n";
+  os << indent << "ToleranceError: " << this->ToleranceError << "\n";
   os << indent << "TransferFunctionSize: " << this->TransferFunctionSize << "\n";
   os << indent << "DepthSlices: " << this->DepthSlices << "\n";
   os << indent << "QuantizationMode: "

@@ -60,6 +60,12 @@ public:
     ACCURATE_PREINTEGRATION = 1 ///< the emission-absorption integral of a linear ramp
   };
 
+  enum MergeCriteria
+  {
+    PAPER_MERGING = 0,        ///< the paper's tolerances on depth, count and value range
+    ERROR_BOUNDED_MERGING = 1 ///< keep a sample only where a bound on the error needs it
+  };
+
   enum CompositingMethods
   {
     PREINTEGRATED_COMPOSITING = 0,      ///< segments through the preintegration table
@@ -104,6 +110,30 @@ public:
   vtkGetMacro(ToleranceNumber, int);
   vtkSetClampMacro(ToleranceRange, double, 0.0, VTK_DOUBLE_MAX);
   vtkGetMacro(ToleranceRange, double);
+  ///@}
+
+  ///@{
+  /// How adaptive sampling merges intervals (default ERROR_BOUNDED_MERGING).
+  /// PAPER_MERGING: the paper's rules (ToleranceDepth, ToleranceNumber,
+  /// ToleranceRange, extremal points always kept), with monotone cell
+  /// pieces cut at value steps of ToleranceRange. ERROR_BOUNDED_MERGING: a
+  /// sample is kept only where a bound on the error of the linear ramp that
+  /// preintegration assumes between two samples needs it: the field's
+  /// departure from the chord (from the trilinear cubic in cells, and from
+  /// each patch's distance to a linear field) times how fast the transfer
+  /// function's extinction and emission change over the values it spans.
+  /// ToleranceError bounds that error; ToleranceDepth and ToleranceNumber
+  /// still cap the intervals.
+  vtkSetClampMacro(MergeCriterion, int, PAPER_MERGING, ERROR_BOUNDED_MERGING);
+  vtkGetMacro(MergeCriterion, int);
+  ///@}
+
+  ///@{
+  /// ERROR_BOUNDED_MERGING: the largest bound on the error of the optical
+  /// depth (and of the emission) of a merged interval, per smallest voxel
+  /// edge of length (default 1e-3).
+  vtkSetClampMacro(ToleranceError, double, 0.0, VTK_DOUBLE_MAX);
+  vtkGetMacro(ToleranceError, double);
   ///@}
 
   ///@{
@@ -191,6 +221,12 @@ public:
 
   /// Sampling points placed during the last render, over all rays.
   vtkGetMacro(LastNumberOfSamples, vtkIdType);
+  /// Cells the samplers walked during the last render (pieces of rays in
+  /// one cell), visible patches sampled, and of those, the ones crossed as
+  /// one piece without a cell walk.
+  vtkGetMacro(LastNumberOfCellVisits, vtkIdType);
+  vtkGetMacro(LastNumberOfPatchVisits, vtkIdType);
+  vtkGetMacro(LastNumberOfLinearPatchVisits, vtkIdType);
   /// Seconds the last render took (ray casting and compositing, without
   /// drawing), and the part of it spent rebuilding the preintegration table.
   vtkGetMacro(LastRenderSeconds, double);
@@ -209,6 +245,8 @@ protected:
   double ToleranceDepth;
   int ToleranceNumber;
   double ToleranceRange;
+  int MergeCriterion;
+  double ToleranceError;
   int TransferFunctionSize;
   int DepthSlices;
   int QuantizationMode;
@@ -220,6 +258,9 @@ protected:
   int NumberOfThreads;
 
   vtkIdType LastNumberOfSamples;
+  vtkIdType LastNumberOfCellVisits;
+  vtkIdType LastNumberOfPatchVisits;
+  vtkIdType LastNumberOfLinearPatchVisits;
   double LastRenderSeconds;
   double LastTableBuildSeconds;
   int NumberOfTableBuilds;

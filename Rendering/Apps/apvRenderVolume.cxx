@@ -60,6 +60,10 @@ struct Options
   double ToleranceDepth = -1.0; // < 0: the mapper's default
   int ToleranceNumber = -1;
   double ToleranceRange = -1.0;
+  std::string Merging; // "": the mapper's default; paper or error
+  double ToleranceError = -1.0;
+  int DepthSlices = 0; // 0: the mapper's default
+  int TableSize = 0;
   std::string Quantization = "improved";
   std::string Preintegration = "accurate";
   int PatchSize = 0;         // 0: the mapper's default
@@ -77,6 +81,8 @@ struct Options
        "         [--sampling adaptive|uniform]\n"
        "         [--sample-distance D] [--threads N] [--repeat N] [--points N]\n"
        "         [--tolerance-depth VOXELS] [--tolerance-number N] [--tolerance-range FRACTION]\n"
+       "         [--merging paper|error] [--tolerance-error PER_VOXEL]\n"
+       "         [--depth-slices Q] [--table-size N]\n"
        "         [--quantization paper|improved] [--preintegration paper|accurate]\n"
        "         [--patch-size CELLS] [--fractional-lookup 0|1] [--merge-transparent 0|1]\n"
        "         [--compositing preintegrated|post-classification]\n";
@@ -132,6 +138,14 @@ Options Parse(int argc, char* argv[])
         o.ToleranceNumber = std::stoi(value());
       else if (a == "--tolerance-range")
         o.ToleranceRange = std::stod(value());
+      else if (a == "--merging")
+        o.Merging = value();
+      else if (a == "--tolerance-error")
+        o.ToleranceError = std::stod(value());
+      else if (a == "--depth-slices")
+        o.DepthSlices = std::stoi(value());
+      else if (a == "--table-size")
+        o.TableSize = std::stoi(value());
       else if (a == "--quantization")
         o.Quantization = value();
       else if (a == "--preintegration")
@@ -158,6 +172,8 @@ Options Parse(int argc, char* argv[])
     Usage("--sampling is adaptive or uniform, got '" + o.Sampling + "'");
   if (o.Compositing != "preintegrated" && o.Compositing != "post-classification")
     Usage("--compositing is preintegrated or post-classification, got '" + o.Compositing + "'");
+  if (!o.Merging.empty() && o.Merging != "paper" && o.Merging != "error")
+    Usage("--merging is paper or error, got '" + o.Merging + "'");
   if (o.Quantization != "paper" && o.Quantization != "improved")
     Usage("--quantization is paper or improved, got '" + o.Quantization + "'");
   if (o.Preintegration != "paper" && o.Preintegration != "accurate")
@@ -209,6 +225,16 @@ int main(int argc, char* argv[])
         ours->SetPatchSize(options.PatchSize);
       if (options.ToleranceRange >= 0.0)
         ours->SetToleranceRange(options.ToleranceRange);
+      if (!options.Merging.empty())
+        ours->SetMergeCriterion(options.Merging == "paper"
+            ? vtkAdaptivePreintegratedVolumeMapper::PAPER_MERGING
+            : vtkAdaptivePreintegratedVolumeMapper::ERROR_BOUNDED_MERGING);
+      if (options.ToleranceError >= 0.0)
+        ours->SetToleranceError(options.ToleranceError);
+      if (options.DepthSlices > 0)
+        ours->SetDepthSlices(options.DepthSlices);
+      if (options.TableSize > 0)
+        ours->SetTransferFunctionSize(options.TableSize);
       ours->SetQuantizationMode(options.Quantization == "paper"
           ? vtkAdaptivePreintegratedVolumeMapper::PAPER_QUANTIZATION
           : vtkAdaptivePreintegratedVolumeMapper::IMPROVED_QUANTIZATION);
@@ -291,6 +317,9 @@ int main(int argc, char* argv[])
       }
       std::cout << "exr: " << exrFile << "\n";
       std::cout << "samples: " << ours->GetLastNumberOfSamples() << "\n";
+      std::cout << "cells-visited: " << ours->GetLastNumberOfCellVisits() << "\n";
+      std::cout << "patches-visited: " << ours->GetLastNumberOfPatchVisits() << "\n";
+      std::cout << "linear-patches: " << ours->GetLastNumberOfLinearPatchVisits() << "\n";
       std::cout << "cast-seconds-last: " << ours->GetLastRenderSeconds() << "\n";
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
     }

@@ -8,10 +8,18 @@ add_library(apv_rendering_core STATIC
   PreintegrationTable.cxx
   PreintegrationKernelBaseline.cxx
   Compositor.cxx
+  RayCaster.cxx
 )
 target_include_directories(apv_rendering_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
-set_target_properties(apv_rendering_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Linked into shared libraries (the VTK module, the plugin): without these,
+# every call between the core's own functions that the compiler did not
+# inline would go through the PLT, and none could be inlined across the
+# boundary that interposition leaves open.
+set_target_properties(apv_rendering_core PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_compile_options(apv_rendering_core PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-semantic-interposition>)
 target_link_libraries(apv_rendering_core PUBLIC Threads::Threads PRIVATE apv_core_warnings)
 
 # A second copy of the preintegration build kernel for x86-64-v3 CPUs (AVX2,

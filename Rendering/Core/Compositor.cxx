@@ -21,7 +21,9 @@ void CheckThreshold(double threshold)
 
 // The loop shared by both methods; `classify` gives a segment's
 // premultiplied RGBA. Inlined per method, so the per-segment call is free.
-template <typename Classify>
+// Stream: the first segment starts at acc.Front (when set), and the last
+// sample becomes the new front.
+template <bool Stream, typename Classify>
 bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator& acc,
   double threshold, const Classify& classify)
 {
@@ -29,35 +31,43 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
   {
     return true;
   }
+  if (count == 0)
+  {
+    return false;
+  }
   std::array<double, 4> c = acc.RGBA;
   double firstHit = acc.FirstHitDepth;
   std::size_t used = count;
   bool terminated = false;
+  const bool joined = Stream && acc.HasFront;
+  Sample front = joined ? acc.Front : samples[0];
   // Each sample's value is tested once, as the back of one segment, and
   // carried over as the front of the next.
-  bool frontFinite = count > 0 && std::isfinite(samples[0].value);
-  for (std::size_t k = 0; k + 1 < count; ++k)
+  bool frontFinite = std::isfinite(front.value);
+  for (std::size_t k = joined ? 0 : 1; k < count; ++k)
   {
-    const Sample& front = samples[k];
-    const Sample& back = samples[k + 1];
+    const Sample& back = samples[k];
     const double length = back.depth - front.depth;
     const bool backFinite = std::isfinite(back.value);
     // Non-finite depths give a non-finite or NaN length.
     const bool segment = frontFinite & backFinite & (length > 0.0) & std::isfinite(length);
     frontFinite = backFinite;
+    const double frontDepth = front.depth;
+    const double frontValue = front.value;
+    front = back;
     if (!segment)
     {
       continue;
     }
     double s[4];
-    classify(front.value, back.value, length, s);
+    classify(frontValue, back.value, length, s);
     if (!(s[3] > 0.0))
     {
       continue;
     }
     if (firstHit == std::numeric_limits<double>::infinity())
     {
-      firstHit = front.depth;
+      firstHit = frontDepth;
     }
     const double t = 1.0 - c[3];
     c[0] += t * s[0];
@@ -67,7 +77,7 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
     if (c[3] >= threshold)
     {
       terminated = true;
-      used = k + 2;
+      used = k + 1;
       break;
     }
   }
@@ -75,6 +85,11 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
   acc.FirstHitDepth = firstHit;
   acc.SamplesUsed += used;
   acc.Terminated = terminated;
+  if (Stream)
+  {
+    acc.Front = samples[count - 1];
+    acc.HasFront = true;
+  }
   return terminated;
 }
 
@@ -126,6 +141,18 @@ Compositor::Compositor(const TransferFunctionTable& tf, const CompositorSettings
 
 bool Compositor::Composite(const Sample* samples, std::size_t count, RayAccumulator& acc) const
 {
+  return this->Run<false>(samples, count, acc);
+}
+
+bool Compositor::CompositeStream(
+  const Sample* samples, std::size_t count, RayAccumulator& acc) const
+{
+  return this->Run<true>(samples, count, acc);
+}
+
+template <bool Stream>
+bool Compositor::Run(const Sample* samples, std::size_t count, RayAccumulator& acc) const
+{
   const double threshold = this->Settings.TerminationOpacity;
   if (this->Method == CompositingMethod::Preintegrated)
   {
@@ -140,7 +167,7 @@ bool Compositor::Composite(const Sample* samples, std::size_t count, RayAccumula
       TransferFunctionTable::IndexPoint kept{}; // read only once keptValue is set
       double keptValue = std::numeric_limits<double>::quiet_NaN();
       PreintegrationTable::DepthBlendCache blend;
-      return CompositeSegments(samples, count, acc, threshold,
+      return CompositeSegments<Stream>(samples, count, acc, threshold,
         [&](double front, double back, double length, double* out)
         {
           const TransferFunctionTable::IndexPoint f = front == keptValue ? kept : tf.Prepare(front);
@@ -153,7 +180,7 @@ bool Compositor::Composite(const Sample* samples, std::size_t count, RayAccumula
           out[3] = e[3];
         });
     }
-    return CompositeSegments(samples, count, acc, threshold,
+    return CompositeSegments<Stream>(samples, count, acc, threshold,
       [&table](double front, double back, double length, double* out)
       {
         const RGBA e = table.Lookup(front, back, length);
@@ -165,7 +192,7 @@ bool Compositor::Composite(const Sample* samples, std::size_t count, RayAccumula
   }
   const TransferFunctionTable& tf = *this->TF;
   const double invUnit = 1.0 / tf.GetUnitDistance();
-  return CompositeSegments(samples, count, acc, threshold,
+  return CompositeSegments<Stream>(samples, count, acc, threshold,
     [&tf, invUnit](double front, double, double length, double* out)
     {
       const double x = tf.FractionalIndex(front);

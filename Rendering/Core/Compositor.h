@@ -35,6 +35,10 @@ struct RayAccumulator
   /// Set once the opacity reached the termination threshold; from then on
   /// compositing into this accumulator does nothing.
   bool Terminated = false;
+  /// Streaming (Compositor::CompositeStream): the last sample composited,
+  /// the front of the next segment, while a run of samples is open.
+  bool HasFront = false;
+  Sample Front{ 0.0, 0.0 };
 };
 
 /// Puts a separately composited fragment `back` (say a reduced package of
@@ -93,14 +97,27 @@ public:
   CompositingMethod GetMethod() const { return this->Method; }
   const CompositorSettings& GetSettings() const { return this->Settings; }
 
-  /// Composites one package behind what `acc` holds. Returns acc.Terminated.
+  /// Composites one package behind what `acc` holds: its segments are
+  /// those between its consecutive samples. Returns acc.Terminated.
   bool Composite(const Sample* samples, std::size_t count, RayAccumulator& acc) const;
   bool Composite(const SampleList& samples, RayAccumulator& acc) const
   {
     return this->Composite(samples.data(), samples.size(), acc);
   }
 
+  /// Composites the next samples of a run that arrives in pieces (a ray's
+  /// samples patch by patch): the first segment joins the run's last sample
+  /// so far (acc.Front) to samples[0]; the last sample becomes the new
+  /// front. The same result as one Composite of the whole run, to the bit.
+  /// Returns acc.Terminated.
+  bool CompositeStream(const Sample* samples, std::size_t count, RayAccumulator& acc) const;
+  /// Ends the run: the next CompositeStream starts a new one.
+  static void EndStream(RayAccumulator& acc) { acc.HasFront = false; }
+
 private:
+  template <bool Stream>
+  bool Run(const Sample* samples, std::size_t count, RayAccumulator& acc) const;
+
   CompositingMethod Method;
   CompositorSettings Settings;
   const PreintegrationTable* Table = nullptr;

@@ -1,16 +1,22 @@
+// SPDX-License-Identifier: BSD-3-Clause
 /**
  * @file PatchGrid.h
- * @brief The decomposition of a volume's cells into patches (bricks), their
- * value ranges, and the front-to-back walk of a ray over them.
+ * @brief The decomposition of a volume's cells into patches (bricks), what
+ * is known of each (value range, non-finite values, distance from a linear
+ * field), and the front-to-back walk of a ray over them.
  *
  * Patches are the paper's unit of sampling and distribution: neighbouring
- * patches share their boundary points, so a ray's packages (one per patch)
- * meet exactly at patch faces. Their value ranges let a renderer skip
- * patches that the transfer function makes fully transparent.
+ * patches share their boundary points, so a ray's pieces meet exactly at
+ * patch faces. Their value ranges let a renderer skip patches that the
+ * transfer function makes fully transparent; their linearity lets the
+ * error-bounded sampler cross a nearly linear patch as one segment.
+ *
+ * This header belongs to the VTK-free core: plain C++ only.
  */
 #ifndef apv_PatchGrid_h
 #define apv_PatchGrid_h
 
+#include "RayGeometry.h"
 #include "Sample.h"
 
 #include <algorithm>
@@ -30,6 +36,22 @@ struct PatchBox
   std::array<int, 3> cells;
 };
 
+/// What is known of one patch's points (its boundary points included).
+struct PatchStatistics
+{
+  /// The range of its finite values; [+inf, -inf] when it has none.
+  double Minimum = std::numeric_limits<double>::infinity();
+  double Maximum = -std::numeric_limits<double>::infinity();
+  /// Whether a point value is NaN or infinite.
+  bool NonFinite = false;
+  /// The largest |s - L| over its points, L the least-squares linear fit of
+  /// its values; +inf with a non-finite value. The trilinear field anywhere
+  /// in the patch is within this of L (a convex combination of the points'
+  /// residuals), so along any ray through the patch the field is within
+  /// twice this of the chord between the ray's entry and exit values.
+  double LinearResidual = std::numeric_limits<double>::infinity();
+};
+
 class PatchGrid
 {
 public:
@@ -43,9 +65,7 @@ public:
     {
       this->Counts[a] = (cells[a] + this->PatchSize - 1) / this->PatchSize;
     }
-    const std::size_t n = this->NumberOfPatches();
-    this->Minimum.assign(n, std::numeric_limits<double>::infinity());
-    this->Maximum.assign(n, -std::numeric_limits<double>::infinity());
+    this->Statistics.assign(this->NumberOfPatches(), PatchStatistics{});
   }
 
   std::size_t NumberOfPatches() const
@@ -73,11 +93,9 @@ public:
     return box;
   }
 
-  /// Computes every patch's range of finite values (including its boundary
-  /// points). A patch with no finite value keeps the empty range
-  /// [+inf, -inf].
+  /// Computes every patch's statistics from the whole volume's points.
   template <typename T>
-  void ComputeRanges(const PatchView<T>& volume)
+  void ComputeStatistics(const PatchView<T>& volume)
   {
     for (int k = 0; k < this->Counts[2]; ++k)
     {
@@ -85,36 +103,21 @@ public:
       {
         for (int i = 0; i < this->Counts[0]; ++i)
         {
-          const PatchBox box = this->Box(i, j, k);
-          double lo = std::numeric_limits<double>::infinity();
-          double hi = -lo;
-          for (int z = 0; z <= box.cells[2]; ++z)
-          {
-            for (int y = 0; y <= box.cells[1]; ++y)
-            {
-              const T* row = volume.values + (box.firstCell[0]) * volume.strides[0] +
-                (box.firstCell[1] + y) * volume.strides[1] +
-                (box.firstCell[2] + z) * volume.strides[2];
-              for (int x = 0; x <= box.cells[0]; ++x)
-              {
-                const double v = static_cast<double>(row[x * volume.strides[0]]);
-                if (std::isfinite(v))
-                {
-                  lo = std::min(lo, v);
-                  hi = std::max(hi, v);
-                }
-              }
-            }
-          }
-          this->Minimum[this->Index(i, j, k)] = lo;
-          this->Maximum[this->Index(i, j, k)] = hi;
+          this->Statistics[this->Index(i, j, k)] = Measure(volume, this->Box(i, j, k));
         }
       }
     }
   }
+  /// The value ranges only (the older name of ComputeStatistics).
+  template <typename T>
+  void ComputeRanges(const PatchView<T>& volume)
+  {
+    this->ComputeStatistics(volume);
+  }
 
-  double GetMinimum(std::size_t patch) const { return this->Minimum[patch]; }
-  double GetMaximum(std::size_t patch) const { return this->Maximum[patch]; }
+  const PatchStatistics& GetStatistics(std::size_t patch) const { return this->Statistics[patch]; }
+  double GetMinimum(std::size_t patch) const { return this->Statistics[patch].Minimum; }
+  double GetMaximum(std::size_t patch) const { return this->Statistics[patch].Maximum; }
 
   /// Marks the patches that can contribute to the image: `visible(lo, hi)`
   /// says whether any value in [lo, hi] has non-zero opacity.
@@ -124,9 +127,8 @@ public:
     this->Visible.assign(this->NumberOfPatches(), 0);
     for (std::size_t p = 0; p < this->NumberOfPatches(); ++p)
     {
-      this->Visible[p] =
-        (this->Minimum[p] <= this->Maximum[p] && visible(this->Minimum[p], this->Maximum[p])) ? 1
-                                                                                              : 0;
+      const PatchStatistics& s = this->Statistics[p];
+      this->Visible[p] = (s.Minimum <= s.Maximum && visible(s.Minimum, s.Maximum)) ? 1 : 0;
     }
   }
   bool IsVisible(std::size_t patch) const
@@ -134,39 +136,12 @@ public:
     return this->Visible.empty() || this->Visible[patch] != 0;
   }
 
-  /// Clips the ray origin + t direction, t in [tMin, tMax], against the box
-  /// [lo, hi] (index coordinates). Returns false when it misses.
-  static bool ClipToBox(const IndexRay& ray, const std::array<double, 3>& lo,
-    const std::array<double, 3>& hi, double& tMin, double& tMax)
-  {
-    for (int a = 0; a < 3; ++a)
-    {
-      const double d = ray.direction[a];
-      if (d == 0.0)
-      {
-        if (ray.origin[a] < lo[a] || ray.origin[a] > hi[a])
-        {
-          return false;
-        }
-        continue;
-      }
-      double t0 = (lo[a] - ray.origin[a]) / d;
-      double t1 = (hi[a] - ray.origin[a]) / d;
-      if (t0 > t1)
-      {
-        std::swap(t0, t1);
-      }
-      tMin = std::max(tMin, t0);
-      tMax = std::min(tMax, t1);
-    }
-    return tMin < tMax;
-  }
-
-  /// Visits the patches the ray crosses within [tMin, tMax], front to back,
-  /// calling visit(patchIndex, box, tEnter, tExit); the visit returns false
-  /// to stop the walk (early ray termination).
+  /// Visits the patches the ray crosses within [tMin, tMax] (clipped to the
+  /// volume's box [0, cells]), front to back, calling visit(patchIndex,
+  /// box, tEnter, tExit); the visit returns false to stop the walk (early
+  /// ray termination).
   template <typename Visit>
-  void Walk(const IndexRay& ray, double tMin, double tMax, Visit visit) const
+  void Walk(const RayAxes& ray, double tMin, double tMax, Visit visit) const
   {
     const std::array<double, 3> lo = { 0.0, 0.0, 0.0 };
     const std::array<double, 3> hi = { double(this->Cells[0]), double(this->Cells[1]),
@@ -175,85 +150,89 @@ public:
     {
       return;
     }
-    // 3D DDA (Amanatides and Woo) over the patch lattice, started at the
-    // middle of the first step so that a ray entering exactly on a patch
-    // face is attributed to the patch it goes into.
-    const double size = this->PatchSize;
-    std::array<int, 3> p;
-    std::array<int, 3> step;
-    std::array<double, 3> tNext;
-    std::array<double, 3> tDelta;
-    const double tStart = tMin;
-    for (int a = 0; a < 3; ++a)
+    WalkLattice(ray, this->Counts, this->PatchSize, tMin, tMax,
+      [&](const std::array<int, 3>& p, double tEnter, double tExit)
+      { return visit(this->Index(p[0], p[1], p[2]), this->Box(p[0], p[1], p[2]), tEnter, tExit); });
+  }
+  template <typename Visit>
+  void Walk(const IndexRay& ray, double tMin, double tMax, Visit visit) const
+  {
+    RayAxes axes;
+    if (PrepareRay(ray, axes))
     {
-      const double d = ray.direction[a];
-      double x = ray.origin[a] + tStart * d;
-      // Move the position a hair along the ray to decide the starting patch.
-      if (d > 0.0)
-      {
-        step[a] = 1;
-      }
-      else if (d < 0.0)
-      {
-        step[a] = -1;
-      }
-      else
-      {
-        step[a] = 0;
-      }
-      int cell = static_cast<int>(std::floor(x / size));
-      if (d < 0.0 && x == cell * size)
-      {
-        --cell; // leaving through the lower face: the patch below
-      }
-      p[a] = std::min(std::max(cell, 0), this->Counts[a] - 1);
-      if (step[a] == 0)
-      {
-        tNext[a] = std::numeric_limits<double>::infinity();
-        tDelta[a] = std::numeric_limits<double>::infinity();
-      }
-      else
-      {
-        const double boundary = (step[a] > 0 ? (p[a] + 1) : p[a]) * size;
-        tNext[a] = (boundary - ray.origin[a]) / d;
-        tDelta[a] = size / std::abs(d);
-      }
-    }
-    double tEnter = tMin;
-    for (;;)
-    {
-      const int a = (tNext[0] <= tNext[1] && tNext[0] <= tNext[2]) ? 0
-        : (tNext[1] <= tNext[2])                                   ? 1
-                                                                   : 2;
-      const double tExit = std::min(tNext[a], tMax);
-      if (tExit > tEnter)
-      {
-        const std::size_t index = this->Index(p[0], p[1], p[2]);
-        if (!visit(index, this->Box(p[0], p[1], p[2]), tEnter, tExit))
-        {
-          return;
-        }
-      }
-      if (tNext[a] >= tMax)
-      {
-        return;
-      }
-      tEnter = std::max(tEnter, tNext[a]);
-      p[a] += step[a];
-      if (p[a] < 0 || p[a] >= this->Counts[a])
-      {
-        return;
-      }
-      tNext[a] += tDelta[a];
+      this->Walk(axes, tMin, tMax, visit);
     }
   }
 
 private:
+  template <typename T>
+  static PatchStatistics Measure(const PatchView<T>& volume, const PatchBox& box)
+  {
+    PatchStatistics s;
+    const int nx = box.cells[0] + 1, ny = box.cells[1] + 1, nz = box.cells[2] + 1;
+    auto at = [&](int x, int y, int z)
+    {
+      return static_cast<double>(volume.values[(box.firstCell[0] + x) * volume.strides[0] +
+        (box.firstCell[1] + y) * volume.strides[1] + (box.firstCell[2] + z) * volume.strides[2]]);
+    };
+    // Centred coordinates are orthogonal on a full grid, so the fit's
+    // gradient is one sum per axis: g_a = sum((x_a - mean_a) s) / sum((x_a - mean_a)^2).
+    const double cx = 0.5 * (nx - 1), cy = 0.5 * (ny - 1), cz = 0.5 * (nz - 1);
+    double sum = 0.0, sx = 0.0, sy = 0.0, sz = 0.0;
+    for (int z = 0; z < nz; ++z)
+    {
+      for (int y = 0; y < ny; ++y)
+      {
+        for (int x = 0; x < nx; ++x)
+        {
+          const double v = at(x, y, z);
+          if (!std::isfinite(v))
+          {
+            s.NonFinite = true;
+            continue;
+          }
+          s.Minimum = std::min(s.Minimum, v);
+          s.Maximum = std::max(s.Maximum, v);
+          sum += v;
+          sx += (x - cx) * v;
+          sy += (y - cy) * v;
+          sz += (z - cz) * v;
+        }
+      }
+    }
+    if (s.NonFinite || !(s.Minimum <= s.Maximum))
+    {
+      return s;
+    }
+    // sum over the grid of (x - cx)^2 = ny nz * nx (nx^2 - 1) / 12.
+    auto moment = [](int n) { return n * (double(n) * n - 1.0) / 12.0; };
+    const double count = double(nx) * ny * nz;
+    const double mean = sum / count;
+    const double gx = nx > 1 ? sx / (moment(nx) * ny * nz) : 0.0;
+    const double gy = ny > 1 ? sy / (moment(ny) * nx * nz) : 0.0;
+    const double gz = nz > 1 ? sz / (moment(nz) * nx * ny) : 0.0;
+    double residual = 0.0;
+    for (int z = 0; z < nz; ++z)
+    {
+      for (int y = 0; y < ny; ++y)
+      {
+        for (int x = 0; x < nx; ++x)
+        {
+          const double fit = mean + gx * (x - cx) + gy * (y - cy) + gz * (z - cz);
+          residual = std::max(residual, std::fabs(at(x, y, z) - fit));
+        }
+      }
+    }
+    // The fit's own rounding: a few ulps of the values' magnitude.
+    const double magnitude = std::max(std::fabs(s.Minimum), std::fabs(s.Maximum));
+    s.LinearResidual = residual + 64.0 * std::numeric_limits<double>::epsilon() * magnitude;
+    return s;
+  }
+
   std::array<int, 3> Cells;
   int PatchSize;
   std::array<int, 3> Counts;
-  std::vector<double> Minimum;
-  std::vector<double> Maximum;
+  std::vector<PatchStatistics> Statistics;
   std::vector<std::uint8_t> Visible;
 };
 

@@ -1,13 +1,11 @@
+// SPDX-License-Identifier: BSD-3-Clause
 /**
  * @file RayCaster.h
  * @brief One ray through a volume, as the paper's stages: the patches it
- * crosses, front to back (PatchGrid); per patch a package of ordered
- * sampling points (SampleAdaptive / SampleUniform); the packages composited
- * through the preintegration table (Compositor), with early termination.
- *
- * In one process the stages run back to back per ray, so a ray stops
- * sampling as soon as it is opaque; the distributed renderer runs the same
- * stages with the packages exchanged between them.
+ * crosses, front to back (PatchGrid); the samples of each visible patch
+ * (RaySampler), consecutive visible patches sampled as one run; the
+ * samples composited through the preintegration table as they come
+ * (Compositor), so a ray stops sampling as soon as it is opaque.
  *
  * This header belongs to the VTK-free core: plain C++ only.
  */
@@ -19,34 +17,18 @@
 #include "PatchSampler.h"
 #include "Sample.h"
 
-#include <algorithm>
-#include <cmath>
+#include <array>
 #include <cstdint>
 
 namespace apv
 {
-
-enum class SamplingMethod
-{
-  Adaptive, ///< at the extremal points of the field, merged under the tolerances
-  Uniform   ///< every `step` along the ray (the paper's baseline)
-};
-
-struct RaySettings
-{
-  SamplingMethod Sampling = SamplingMethod::Adaptive;
-  /// Uniform sampling distance, world units.
-  double Step = 1.0;
-  /// Adaptive merging tolerances (depth in world units, range in scalar units).
-  AdaptiveTolerances Tolerances{ 1.0, 8, 1.0 };
-};
 
 /// Everything a ray needs to know of the volume; cheap to copy.
 template <typename T>
 struct VolumeScene
 {
   PatchView<T> Volume;         ///< the whole volume's points
-  const PatchGrid* Patches;    ///< its patches, ranges and visibility
+  const PatchGrid* Patches;    ///< its patches, statistics and visibility
   const Compositor* Composite; ///< table (or transfer function) and termination
   RaySettings Settings;
 };
@@ -59,12 +41,6 @@ struct RayResult
   std::uint32_t Samples;     ///< sampling points placed along the ray
 };
 
-/// Per-thread scratch space, reused from ray to ray.
-struct RayScratch
-{
-  SampleList Package;
-};
-
 /// Whether any scalar in [lo, hi] has non-zero opacity under the transfer
 /// function (colour and extinction are piecewise linear between entries, so
 /// the entries bracketing the range decide). Patches for which this is false
@@ -74,45 +50,46 @@ inline bool RangeHasOpacity(const TransferFunctionTable& tf, double lo, double h
   return tf.RangeHasOpacity(lo, hi);
 }
 
-/// Casts `ray` (in the volume's index space, t in world units) over
-/// [tMin, tMax].
+/**
+ * @class RayCaster
+ * @brief Casts rays through one scene; one per thread (it keeps the
+ * sampler's state and the sample buffer from ray to ray).
+ */
 template <typename T>
-RayResult TraceRay(
-  const VolumeScene<T>& scene, const IndexRay& ray, double tMin, double tMax, RayScratch& scratch)
+class RayCaster
 {
-  RayAccumulator acc;
-  std::uint32_t samples = 0;
-  const PatchView<T>& volume = scene.Volume;
-  scene.Patches->Walk(ray, tMin, tMax,
-    [&](std::size_t index, const PatchBox& box, double tEnter, double tExit)
-    {
-      if (!scene.Patches->IsVisible(index))
-      {
-        return true; // fully transparent patch: nothing to sample
-      }
-      // The patch as a view of its own, with the ray in its index space.
-      const PatchView<T> patch{ volume.values + box.firstCell[0] * volume.strides[0] +
-          box.firstCell[1] * volume.strides[1] + box.firstCell[2] * volume.strides[2],
-        volume.strides, box.cells };
-      const IndexRay local{ { ray.origin[0] - box.firstCell[0], ray.origin[1] - box.firstCell[1],
-                              ray.origin[2] - box.firstCell[2] },
-        ray.direction };
-      scratch.Package.clear();
-      if (scene.Settings.Sampling == SamplingMethod::Adaptive)
-      {
-        SampleAdaptive(patch, local, tEnter, tExit, scene.Settings.Tolerances, scratch.Package);
-      }
-      else
-      {
-        SampleUniform(patch, local, tEnter, tExit, scene.Settings.Step, scratch.Package);
-      }
-      samples += static_cast<std::uint32_t>(scratch.Package.size());
-      return !scene.Composite->Composite(scratch.Package, acc);
-    });
-  return { { static_cast<float>(acc.RGBA[0]), static_cast<float>(acc.RGBA[1]),
-             static_cast<float>(acc.RGBA[2]), static_cast<float>(acc.RGBA[3]) },
-    acc.FirstHitDepth, samples };
-}
+public:
+  /// The scene's patch grid and compositor must outlive the caster.
+  explicit RayCaster(const VolumeScene<T>& scene);
+
+  /// Casts `ray` (in the volume's index space, t in world units) over
+  /// [tMin, tMax].
+  RayResult Trace(const IndexRay& ray, double tMin, double tMax);
+
+  /// What the sampler did over the rays cast so far.
+  const SamplerCounters& GetCounters() const { return this->Sampler.GetCounters(); }
+
+private:
+  VolumeScene<T> Scene;
+  SampleList Package;
+  RaySampler<T> Sampler;
+};
+
+#define apv_RayCaster_EXTERN(T) extern template class RayCaster<T>
+apv_RayCaster_EXTERN(char);
+apv_RayCaster_EXTERN(signed char);
+apv_RayCaster_EXTERN(unsigned char);
+apv_RayCaster_EXTERN(short);
+apv_RayCaster_EXTERN(unsigned short);
+apv_RayCaster_EXTERN(int);
+apv_RayCaster_EXTERN(unsigned int);
+apv_RayCaster_EXTERN(long);
+apv_RayCaster_EXTERN(unsigned long);
+apv_RayCaster_EXTERN(long long);
+apv_RayCaster_EXTERN(unsigned long long);
+apv_RayCaster_EXTERN(float);
+apv_RayCaster_EXTERN(double);
+#undef apv_RayCaster_EXTERN
 
 } // namespace apv
 

@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -140,6 +141,7 @@ public:
     {
       this->OpaqueBefore[k + 1] = this->OpaqueBefore[k] + (this->Opacities[k] > 0.0 ? 1 : 0);
     }
+    this->BuildSensitivity();
   }
 
   int Size() const { return static_cast<int>(this->Opacities.size()); }
@@ -169,6 +171,40 @@ public:
     int last = static_cast<int>(xhi);
     last += static_cast<double>(last) < xhi ? 1 : 0; // ceil
     return this->OpaqueBefore[last + 1] - this->OpaqueBefore[first] > 0;
+  }
+
+  /**
+   * How fast extinction and emission change with the scalar anywhere in
+   * [lo, hi] (lo <= hi): the largest, over the bins the range touches, of
+   * |tau_(k+1) - tau_k| and |c_(k+1) tau_(k+1) - c_k tau_k| (each colour
+   * channel), per scalar unit (so per world unit per scalar unit). A field
+   * that departs from a linear ramp by at most delta over a segment of
+   * length l then changes the segment's optical depth and emission by at
+   * most Sensitivity * delta * l. O(1) (a sparse table of bin maxima). A
+   * degenerate scalar range gives +inf (a step: any departure may cross it).
+   */
+  double Sensitivity(double lo, double hi) const
+  {
+    if (this->SensitivityTable.empty())
+    {
+      return std::numeric_limits<double>::infinity();
+    }
+    const int bins = this->Size() - 1;
+    int first = static_cast<int>(this->FractionalIndex(lo));
+    first = first < bins ? first : bins - 1;
+    const double xhi = this->FractionalIndex(hi);
+    int last = static_cast<int>(xhi);
+    last -= (static_cast<double>(last) == xhi && last > first) ? 1 : 0; // its right end only
+    last = last < bins ? last : bins - 1;
+    last = last > first ? last : first;
+    // The largest power of two not above the span: two windows of that
+    // width cover [first, last].
+    const unsigned span = static_cast<unsigned>(last - first + 1);
+    const int level = FloorLog2(span);
+    const double* row = this->SensitivityTable.data() + static_cast<std::size_t>(level) * bins;
+    const double a = row[first];
+    const double b = row[last - (1 << level) + 1];
+    return a > b ? a : b;
   }
 
   /// x in [0, n-1]; see the class documentation for clamping and NaN.
@@ -293,6 +329,59 @@ public:
   bool operator!=(const TransferFunctionTable& o) const { return !(*this == o); }
 
 private:
+  static int FloorLog2(unsigned v)
+  {
+#if defined(__GNUC__) || defined(__clang__)
+    return 31 - __builtin_clz(v);
+#else
+    int l = 0;
+    while (v >>= 1)
+    {
+      ++l;
+    }
+    return l;
+#endif
+  }
+
+  // Level l of the sparse table (row l, n - 1 entries) holds, for each bin
+  // k, the largest bin sensitivity of bins k .. k + 2^l - 1 (per scalar
+  // unit).
+  void BuildSensitivity()
+  {
+    this->SensitivityTable.clear();
+    const int bins = this->Size() - 1;
+    if (!(this->IndexScale > 0.0))
+    {
+      return; // degenerate range: Sensitivity says +inf
+    }
+    // IndexScale is (n - 1) / (max/2 - min/2): index units per half scalar unit.
+    const double perScalar = 0.5 * this->IndexScale;
+    std::vector<double> row(bins);
+    for (int k = 0; k < bins; ++k)
+    {
+      const double t0 = this->Extinctions[k];
+      const double t1 = this->Extinctions[k + 1];
+      double m = std::fabs(t1 - t0);
+      for (int c = 0; c < 3; ++c)
+      {
+        m = std::max(m, std::fabs(this->Colors[k + 1][c] * t1 - this->Colors[k][c] * t0));
+      }
+      row[k] = m * perScalar;
+    }
+    this->SensitivityTable = row;
+    for (int width = 2; width <= bins; width *= 2)
+    {
+      const std::size_t below = this->SensitivityTable.size() - bins;
+      this->SensitivityTable.resize(this->SensitivityTable.size() + bins, 0.0);
+      double* next = this->SensitivityTable.data() + below + bins;
+      const double* previous = this->SensitivityTable.data() + below;
+      for (int k = 0; k + width <= bins; ++k)
+      {
+        next[k] = std::max(previous[k], previous[k + width / 2]);
+      }
+    }
+  }
+
   // Bin k in [0, n-2] and offset f in [0, 1] of a fractional index.
   void Split(double x, int& k, double& f) const
   {
@@ -318,6 +407,7 @@ private:
   std::vector<double> Extinctions;
   std::vector<double> Prefix;
   std::vector<int> OpaqueBefore;
+  std::vector<double> SensitivityTable;
   double Min = 0.0;
   double Max = 1.0;
   double Unit = 1.0;

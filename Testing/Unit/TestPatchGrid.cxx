@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -17,6 +18,35 @@ struct Visit
   double tEnter;
   double tExit;
 };
+
+// The ray's overlap with the box [0, cells], computed independently of the
+// production code: slabs in long double, dividing by the direction.
+bool ReferenceClip(
+  const std::array<int, 3>& cells, const apv::IndexRay& ray, long double& t0, long double& t1)
+{
+  for (int a = 0; a < 3; ++a)
+  {
+    const long double o = ray.origin[a];
+    const long double d = ray.direction[a];
+    if (d == 0.0L)
+    {
+      if (o < 0.0L || o > cells[a])
+      {
+        return false;
+      }
+      continue;
+    }
+    long double ta = (0.0L - o) / d;
+    long double tb = (static_cast<long double>(cells[a]) - o) / d;
+    if (tb < ta)
+    {
+      std::swap(ta, tb);
+    }
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return t0 < t1;
+}
 
 std::vector<Visit> WalkAll(
   const apv::PatchGrid& grid, const apv::IndexRay& ray, double t0, double t1)
@@ -63,25 +93,37 @@ TEST(PatchGrid, WalkCoversTheClippedRayContiguouslyAndInOrder)
       ray.direction = { 0.0, 0.0, 1.0 };
       ray.origin = { std::floor(ray.origin[0]), std::floor(ray.origin[1]), -1.0 };
     }
-    double t0 = 0.0, t1 = 200.0;
-    const bool hit = apv::PatchGrid::ClipToBox(
-      ray, { 0, 0, 0 }, { double(cells[0]), double(cells[1]), double(cells[2]) }, t0, t1);
+    long double t0 = 0.0L, t1 = 200.0L;
+    const bool hit = ReferenceClip(cells, ray, t0, t1);
     const std::vector<Visit> visits = WalkAll(grid, ray, 0.0, 200.0);
-    if (!hit)
+    if (!hit || t1 - t0 < 1e-9L)
     {
-      EXPECT_TRUE(visits.empty());
+      // A miss, or a touch too short to tell apart from rounding.
+      EXPECT_TRUE(visits.empty() || (hit && visits.back().tExit - visits.front().tEnter < 1e-8));
       continue;
     }
     ++hits;
     ASSERT_FALSE(visits.empty());
-    EXPECT_NEAR(visits.front().tEnter, t0, 1e-9);
-    EXPECT_NEAR(visits.back().tExit, t1, 1e-9);
+    EXPECT_NEAR(visits.front().tEnter, static_cast<double>(t0), 1e-9);
+    EXPECT_NEAR(visits.back().tExit, static_cast<double>(t1), 1e-9);
     for (std::size_t v = 0; v < visits.size(); ++v)
     {
       EXPECT_LT(visits[v].tEnter, visits[v].tExit);
       if (v > 0)
       {
-        EXPECT_NEAR(visits[v].tEnter, visits[v - 1].tExit, 1e-9);
+        // Pieces meet exactly: a face's crossing is computed once, from its
+        // coordinate.
+        EXPECT_EQ(visits[v].tEnter, visits[v - 1].tExit);
+        // Consecutive patches are neighbours (across a face, an edge or a
+        // vertex).
+        int moved = 0;
+        for (int a = 0; a < 3; ++a)
+        {
+          const int d = visits[v].box.firstCell[a] - visits[v - 1].box.firstCell[a];
+          EXPECT_TRUE(d == 0 || d == 8 || d == -8) << "axis " << a << " step " << d;
+          moved += d != 0;
+        }
+        EXPECT_GE(moved, 1);
       }
       // The middle of the piece lies in the visited patch.
       const double tm = 0.5 * (visits[v].tEnter + visits[v].tExit);
@@ -108,6 +150,80 @@ TEST(PatchGrid, WalkStopsWhenTheVisitSaysSo)
       return visits < 3;
     });
   EXPECT_EQ(visits, 3);
+}
+
+// The statistics' linear residual bounds how far the trilinear field strays
+// from the chord between any ray's entry and exit values (twice the
+// residual), and is zero (up to rounding) for a linear field.
+TEST(PatchGrid, LinearResidualBoundsTheChordDeparture)
+{
+  const std::array<int, 3> cells = { 8, 8, 8 };
+  std::mt19937_64 random(3);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int field = 0; field < 3; ++field)
+  {
+    std::vector<double> values(729);
+    for (int k = 0; k <= 8; ++k)
+      for (int j = 0; j <= 8; ++j)
+        for (int i = 0; i <= 8; ++i)
+        {
+          const double linear = 3.0 + 0.7 * i - 0.2 * j + 1.1 * k;
+          const double bump = field == 0 ? 0.0
+            : field == 1                 ? 0.05 * (i - 4) * (j - 4)
+                                         : unit(random);
+          values[i + 9 * (j + 9 * k)] = linear + bump;
+        }
+    apv::PatchGrid grid(cells, 8);
+    const apv::PatchView<double> view{ values.data(), { 1, 9, 81 }, cells };
+    grid.ComputeStatistics(view);
+    const apv::PatchStatistics& s = grid.GetStatistics(0);
+    if (field == 0)
+    {
+      EXPECT_LT(s.LinearResidual, 1e-12);
+    }
+    EXPECT_FALSE(s.NonFinite);
+    auto trilinear = [&](double x, double y, double z)
+    {
+      const int i = std::min(7, int(x)), j = std::min(7, int(y)), k = std::min(7, int(z));
+      const double fx = x - i, fy = y - j, fz = z - k;
+      auto v = [&](int a, int b, int c) { return values[(i + a) + 9 * ((j + b) + 9 * (k + c))]; };
+      const double e00 = v(0, 0, 0) + fx * (v(1, 0, 0) - v(0, 0, 0));
+      const double e10 = v(0, 1, 0) + fx * (v(1, 1, 0) - v(0, 1, 0));
+      const double e01 = v(0, 0, 1) + fx * (v(1, 0, 1) - v(0, 0, 1));
+      const double e11 = v(0, 1, 1) + fx * (v(1, 1, 1) - v(0, 1, 1));
+      const double f0 = e00 + fy * (e10 - e00), f1 = e01 + fy * (e11 - e01);
+      return f0 + fz * (f1 - f0);
+    };
+    double worst = 0.0;
+    std::uniform_real_distribution<double> inside(0.0, 8.0);
+    for (int r = 0; r < 2000; ++r)
+    {
+      const double a[3] = { inside(random), inside(random), inside(random) };
+      const double b[3] = { inside(random), inside(random), inside(random) };
+      const double sa = trilinear(a[0], a[1], a[2]), sb = trilinear(b[0], b[1], b[2]);
+      for (int q = 1; q < 32; ++q)
+      {
+        const double u = q / 32.0;
+        const double chord = sa + u * (sb - sa);
+        const double v =
+          trilinear(a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]), a[2] + u * (b[2] - a[2]));
+        worst = std::max(worst, std::fabs(v - chord));
+      }
+    }
+    EXPECT_LE(worst, 2.0 * s.LinearResidual) << "field " << field;
+    if (field > 0)
+    {
+      // Not vacuous: the bound is within a small factor of what rays see.
+      EXPECT_GT(worst, 0.2 * s.LinearResidual) << "field " << field;
+    }
+  }
+  // A non-finite point: no linear bound.
+  std::vector<float> values(27, 1.0f);
+  values[13] = std::numeric_limits<float>::infinity();
+  apv::PatchGrid grid({ 2, 2, 2 }, 2);
+  grid.ComputeStatistics(apv::PatchView<float>{ values.data(), { 1, 3, 9 }, { 2, 2, 2 } });
+  EXPECT_TRUE(grid.GetStatistics(0).NonFinite);
+  EXPECT_TRUE(std::isinf(grid.GetStatistics(0).LinearResidual));
 }
 
 TEST(PatchGrid, RangesIgnoreNonFiniteValuesAndMarkVisibility)

@@ -629,8 +629,8 @@ void CheckCommon(const Grid<T>& g, const RayCase& rc, const SampleList& s, const
 }
 
 // The tolerances between consecutive adaptive samples: a segment made of
-// more than one cell interval is at most tol.depth long, merges at most
-// tol.num intervals, and its value range is at most tol.range. (The number
+// more than one cell interval is at most tol.Depth long, merges at most
+// tol.Number intervals, and its value range is at most tol.Range. (The number
 // of intervals is counted from the cell crossings; extremal points are
 // always samples, so none is inside a segment.)
 template <typename T>
@@ -650,10 +650,10 @@ void CheckTolerances(const Grid<T>& g, const RayCase& rc, const SampleList& s,
       continue; // a single cell interval: no tolerance applies
     }
     ++multi;
-    ASSERT_LE(static_cast<double>(b - a), tol.depth * (1 + 1e-12) + 1e-12) << "segment " << i;
-    ASSERT_LE(static_cast<long>(f.Crossed.size()) + 1, static_cast<long>(tol.num))
+    ASSERT_LE(static_cast<double>(b - a), tol.Depth * (1 + 1e-12) + 1e-12) << "segment " << i;
+    ASSERT_LE(static_cast<long>(f.Crossed.size()) + 1, static_cast<long>(tol.Number))
       << "segment " << i;
-    ASSERT_LE(static_cast<double>(f.Hi - f.Lo), tol.range + slack) << "segment " << i;
+    ASSERT_LE(static_cast<double>(f.Hi - f.Lo), tol.Range + slack) << "segment " << i;
   }
 }
 
@@ -781,8 +781,8 @@ TEST(PatchSampler, AllTolerancesTogether)
 // interior sample would break it.
 // Steep cells are cut by value (AdaptiveBuilder::Subdivide), so the value
 // range between any two consecutive samples, inside one cell interval too,
-// stays within tol.range: here every cell piece needs at most 50 cuts
-// (values in [0, 1], tol.range 0.02), below the limit of 64.
+// stays within tol.Range: here every cell piece needs at most 50 cuts
+// (values in [0, 1], tol.Range 0.02), below the limit of 64.
 TEST(PatchSampler, SteepCellsAreCutWithinTheRangeTolerance)
 {
   const Grid<double> g = RandomGrid(8, { 6, 7, 5 });
@@ -805,7 +805,7 @@ TEST(PatchSampler, SteepCellsAreCutWithinTheRangeTolerance)
       const double range = static_cast<double>(f.Hi - f.Lo);
       widest = std::max(widest, range);
       ++segments;
-      ASSERT_LE(range, tol.range + slack) << "segment " << i << " of ray " << n;
+      ASSERT_LE(range, tol.Range + slack) << "segment " << i << " of ray " << n;
     }
     if (HasFatalFailure())
     {
@@ -813,7 +813,7 @@ TEST(PatchSampler, SteepCellsAreCutWithinTheRangeTolerance)
     }
   }
   std::cout << "subdivision: " << segments << " segments, widest value range " << widest
-            << " (tol.range " << tol.range << ")\n";
+            << " (tol.Range " << tol.Range << ")\n";
 }
 
 // Merging through transparent ranges (AdaptiveTolerances::transparency).
@@ -832,9 +832,9 @@ apv::TransferFunctionTable PartlyTransparentTF()
   return apv::TransferFunctionTable(colors, opacities, 0.0, 1.0);
 }
 
-// Every segment that breaks tol.num, tol.range or monotonicity lies where
+// Every segment that breaks tol.Number, tol.Range or monotonicity lies where
 // the transfer function is transparent throughout (so it composites to
-// nothing, like the samples it replaces); tol.depth and everything else
+// nothing, like the samples it replaces); tol.Depth and everything else
 // CheckCommon verifies hold for all; and fewer samples are needed.
 TEST(PatchSampler, TransparentRangesAreMergedWhateverTheOtherTolerances)
 {
@@ -842,7 +842,7 @@ TEST(PatchSampler, TransparentRangesAreMergedWhateverTheOtherTolerances)
   const apv::TransferFunctionTable tf = PartlyTransparentTF();
   const AdaptiveTolerances plain{ 3.0, 4, 0.05 };
   AdaptiveTolerances aware = plain;
-  aware.transparency = &tf;
+  aware.TransferFunction = &tf;
   const double slack = 1e-9;
   Expect e;
   e.ValueTol = 1e-9;
@@ -863,12 +863,12 @@ TEST(PatchSampler, TransparentRangesAreMergedWhateverTheOtherTolerances)
       const long double hi = f.Hi;
       if (!cr.empty())
       {
-        ASSERT_LE(static_cast<double>(b - a), plain.depth * (1 + 1e-12) + 1e-12) << "segment " << i;
+        ASSERT_LE(static_cast<double>(b - a), plain.Depth * (1 + 1e-12) + 1e-12) << "segment " << i;
       }
       const bool withinTolerances = MonotoneViolation(v) <= slack &&
         (cr.empty() ||
-          (static_cast<long>(cr.size()) + 1 <= plain.num &&
-            static_cast<double>(hi - lo) <= plain.range + slack));
+          (static_cast<long>(cr.size()) + 1 <= plain.Number &&
+            static_cast<double>(hi - lo) <= plain.Range + slack));
       if (!withinTolerances)
       {
         ++transparentSegments;
@@ -901,9 +901,9 @@ TEST(PatchSampler, TransparentMergingChangesNothingElse)
   const apv::TransferFunctionTable clear(colors, std::vector<double>(16, 0.0), 0.0, 1.0);
   const AdaptiveTolerances plain{ 2.0, 5, 0.05 };
   AdaptiveTolerances withOpaque = plain;
-  withOpaque.transparency = &opaque;
+  withOpaque.TransferFunction = &opaque;
   AdaptiveTolerances withClear{ kInf, 5, 0.05 };
-  withClear.transparency = &clear;
+  withClear.TransferFunction = &clear;
   RayMaker maker(22, g.Cells);
   for (int n = 0; n < 3000; ++n)
   {
@@ -952,15 +952,15 @@ TEST(PatchSampler, EachToleranceIsTightOnARamp)
         switch (which)
         {
           case 0:
-            ASSERT_GT(static_cast<double>(e1 - a), tol.depth - 1e-9) << "ray " << n << " i " << i;
+            ASSERT_GT(static_cast<double>(e1 - a), tol.Depth - 1e-9) << "ray " << n << " i " << i;
             break;
           case 1:
-            ASSERT_EQ(static_cast<long>(Crossings(g.Cells, rc.Ray, a, b).size()) + 1, tol.num)
+            ASSERT_EQ(static_cast<long>(Crossings(g.Cells, rc.Ray, a, b).size()) + 1, tol.Number)
               << "ray " << n << " i " << i;
             break;
           default:
             ASSERT_GT(static_cast<double>(std::fabs(RefAt(g, rc.Ray, e1) - RefAt(g, rc.Ray, a))),
-              tol.range - 1e-9)
+              tol.Range - 1e-9)
               << "ray " << n << " i " << i;
             break;
         }

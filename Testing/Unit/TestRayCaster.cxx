@@ -60,8 +60,8 @@ apv::RayResult Trace(const Volume& volume, const apv::TransferFunctionTable& tf,
   raySettings.Step = 0.5;
   raySettings.Tolerances = { 4.0, 8, 1.0 / 64 };
   const apv::VolumeScene<float> scene{ volume.View(), &patches, &compositor, raySettings };
-  apv::RayScratch scratch;
-  return apv::TraceRay(scene, ray, 0.0, length, scratch);
+  apv::RayCaster<float> caster(scene);
+  return caster.Trace(ray, 0.0, length);
 }
 }
 
