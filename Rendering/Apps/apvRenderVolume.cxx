@@ -12,6 +12,7 @@
 //                   [--preintegration paper|accurate] [--patch-size CELLS]
 //                   [--fractional-lookup 0|1] [--merge-transparent 0|1]
 //                   [--compositing preintegrated|post-classification]
+//                   [--depth-slices Q] [--table-size N]
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
@@ -66,6 +67,8 @@ struct Options
   int FractionalLookup = -1; // < 0: the mapper's default
   int MergeTransparent = -1; // < 0: the mapper's default
   std::string Compositing = "preintegrated";
+  int DepthSlices = 0; // 0: the mapper's default (q of PreIntTable[q][n][n])
+  int TableSize = 0;   // 0: the mapper's default (n, the transfer-function entries)
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -79,7 +82,8 @@ struct Options
        "         [--tolerance-depth VOXELS] [--tolerance-number N] [--tolerance-range FRACTION]\n"
        "         [--quantization paper|improved] [--preintegration paper|accurate]\n"
        "         [--patch-size CELLS] [--fractional-lookup 0|1] [--merge-transparent 0|1]\n"
-       "         [--compositing preintegrated|post-classification]\n";
+       "         [--compositing preintegrated|post-classification]\n"
+       "         [--depth-slices Q] [--table-size N]\n";
   std::exit(2);
 }
 
@@ -144,6 +148,10 @@ Options Parse(int argc, char* argv[])
         o.FractionalLookup = std::stoi(value());
       else if (a == "--merge-transparent")
         o.MergeTransparent = std::stoi(value());
+      else if (a == "--depth-slices")
+        o.DepthSlices = std::stoi(value());
+      else if (a == "--table-size")
+        o.TableSize = std::stoi(value());
       else
         Usage("unknown option " + a);
     }
@@ -162,6 +170,8 @@ Options Parse(int argc, char* argv[])
     Usage("--quantization is paper or improved, got '" + o.Quantization + "'");
   if (o.Preintegration != "paper" && o.Preintegration != "accurate")
     Usage("--preintegration is paper or accurate, got '" + o.Preintegration + "'");
+  if (o.DepthSlices < 0 || o.TableSize < 0)
+    Usage("--depth-slices and --table-size take a positive number");
   return o;
 }
 }
@@ -215,6 +225,10 @@ int main(int argc, char* argv[])
       ours->SetPreintegrationMode(options.Preintegration == "paper"
           ? vtkAdaptivePreintegratedVolumeMapper::PAPER_PREINTEGRATION
           : vtkAdaptivePreintegratedVolumeMapper::ACCURATE_PREINTEGRATION);
+      if (options.DepthSlices > 0)
+        ours->SetDepthSlices(options.DepthSlices);
+      if (options.TableSize > 0)
+        ours->SetTransferFunctionSize(options.TableSize);
       volume->SetMapper(ours);
     }
     else
@@ -293,6 +307,8 @@ int main(int argc, char* argv[])
       std::cout << "samples: " << ours->GetLastNumberOfSamples() << "\n";
       std::cout << "cast-seconds-last: " << ours->GetLastRenderSeconds() << "\n";
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
+      std::cout << "depth-slices: " << ours->GetDepthSlices() << "\n";
+      std::cout << "table-size: " << ours->GetTransferFunctionSize() << "\n";
     }
     std::cout << "mapper: " << options.Mapper << "\n"
               << "threads: "
