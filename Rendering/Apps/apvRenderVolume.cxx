@@ -13,15 +13,18 @@
 //                   [--fractional-lookup 0|1] [--merge-transparent 0|1]
 //                   [--compositing preintegrated|post-classification]
 //                   [--depth-slices Q] [--table-size N]
+//   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
 #include "vtkCamera.h"
+#include "vtkDataArray.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
 #include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
 #include "vtkNew.h"
 #include "vtkPNGWriter.h"
+#include "vtkPointData.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPTools.h"
@@ -69,6 +72,7 @@ struct Options
   std::string Compositing = "preintegrated";
   int DepthSlices = 0; // 0: the mapper's default (q of PreIntTable[q][n][n])
   int TableSize = 0;   // 0: the mapper's default (n, the transfer-function entries)
+  bool PrintVolumeInfo = false;
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -83,7 +87,7 @@ struct Options
        "         [--quantization paper|improved] [--preintegration paper|accurate]\n"
        "         [--patch-size CELLS] [--fractional-lookup 0|1] [--merge-transparent 0|1]\n"
        "         [--compositing preintegrated|post-classification]\n"
-       "         [--depth-slices Q] [--table-size N]\n";
+       "         [--depth-slices Q] [--table-size N] [--print-volume-info]\n";
   std::exit(2);
 }
 
@@ -152,6 +156,8 @@ Options Parse(int argc, char* argv[])
         o.DepthSlices = std::stoi(value());
       else if (a == "--table-size")
         o.TableSize = std::stoi(value());
+      else if (a == "--print-volume-info")
+        o.PrintVolumeInfo = true;
       else
         Usage("unknown option " + a);
     }
@@ -174,6 +180,34 @@ Options Parse(int argc, char* argv[])
     Usage("--depth-slices and --table-size take a positive number");
   return o;
 }
+
+/// The volume's geometry, type and range as `key: value` lines, for scripts
+/// (the study derives its sample distances from the smallest spacing, for
+/// every volume format the scene loader reads).
+void PrintVolumeInfo(vtkImageData* image, int width, int height)
+{
+  int dims[3];
+  double spacing[3], origin[3], bounds[6], range[2];
+  image->GetDimensions(dims);
+  image->GetSpacing(spacing);
+  image->GetOrigin(origin);
+  image->GetBounds(bounds);
+  vtkDataArray* scalars = image->GetPointData()->GetScalars();
+  scalars->GetRange(range);
+  std::cout.precision(17); // the study computes sample distances from these
+  std::cout << "dims: " << dims[0] << " " << dims[1] << " " << dims[2] << "\n"
+            << "spacing: " << spacing[0] << " " << spacing[1] << " " << spacing[2] << "\n"
+            << "min-spacing: " << std::min(spacing[0], std::min(spacing[1], spacing[2])) << "\n"
+            << "origin: " << origin[0] << " " << origin[1] << " " << origin[2] << "\n"
+            << "bounds: " << bounds[0] << " " << bounds[1] << " " << bounds[2] << " " << bounds[3]
+            << " " << bounds[4] << " " << bounds[5] << "\n"
+            << "scalar-type: " << scalars->GetDataTypeAsString() << "\n"
+            << "scalar-range: " << range[0] << " " << range[1] << "\n"
+            << "volume-bytes: "
+            << static_cast<long long>(scalars->GetNumberOfValues()) * scalars->GetDataTypeSize()
+            << "\n"
+            << "image: " << width << "x" << height << "\n";
+}
 }
 
 int main(int argc, char* argv[])
@@ -189,6 +223,11 @@ int main(int argc, char* argv[])
     {
       width = scene.File ? scene.File->ImageSize[0] : 800;
       height = scene.File ? scene.File->ImageSize[1] : 800;
+    }
+    if (options.PrintVolumeInfo)
+    {
+      PrintVolumeInfo(scene.Image, width, height);
+      return 0;
     }
 
     vtkNew<vtkVolume> volume;
