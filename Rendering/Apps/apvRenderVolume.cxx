@@ -320,6 +320,16 @@ int main(int argc, char* argv[])
       // Whole frames for both mappers: casting, compositing and drawing.
       seconds.push_back(timer->GetElapsedTime());
     }
+    if (options.Repeat > 1)
+    {
+      // The timed frames after the first were rendered with the camera turned
+      // by up to (Repeat - 1) 1e-3 degrees; the images written and the
+      // sample count must be of the scene's own camera (the accuracy study
+      // scores them against a reference of that camera): one more, untimed
+      // frame with it.
+      apvScenes::PlaceCamera(scene, renderer);
+      window->Render();
+    }
     std::vector<double> sorted = seconds;
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
