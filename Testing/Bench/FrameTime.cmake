@@ -6,3 +6,6 @@ add_test(NAME Bench.FrameTime
     --build "${PROJECT_BINARY_DIR}" --scene cranium --file "${APV_CRANIUM_RAW}"
     --out "${PROJECT_BINARY_DIR}/bench" --size 400x400)
 set_tests_properties(Bench.FrameTime PROPERTIES LABELS "bench;slow" TIMEOUT 900)
+
+# The accuracy-time study's tools, tests and smoke run.
+include("${CMAKE_CURRENT_LIST_DIR}/Study.cmake")

@@ -1,0 +1,24 @@
+# The accuracy-time study (README "Accuracy–time study"): the converged
+# reference renderer apvReference, independent of the numerical core (it
+# links apvScenes and VTK, never apv_rendering_core or the mapper), and its
+# tests. Included from FrameTime.cmake, after VTK, OpenEXR and apvScenes.
+include(GoogleTest)
+set(apv_study_dir "${CMAKE_CURRENT_LIST_DIR}")
+add_library(apvStudyTools STATIC
+  "${apv_study_dir}/ReferenceRenderer.cxx"
+  "${apv_study_dir}/ImageFiles.cxx")
+target_include_directories(apvStudyTools PUBLIC "${apv_study_dir}")
+target_link_libraries(apvStudyTools
+  PUBLIC apvScenes VTK::CommonCore VTK::CommonDataModel VTK::CommonMath VTK::RenderingCore
+    VTK::IOImage OpenEXR::OpenEXR Threads::Threads
+  PRIVATE apv_warnings)
+
+add_executable(apvReference "${apv_study_dir}/apvReference.cxx")
+target_link_libraries(apvReference PRIVATE apvStudyTools nlohmann_json::nlohmann_json apv_warnings)
+
+# Closed forms and convergence of the reference (label: unit; no X display needed, a few seconds).
+add_executable(apvStudyToolTests
+  "${apv_study_dir}/TestReferenceRenderer.cxx")
+target_link_libraries(apvStudyToolTests PRIVATE apvStudyTools GTest::gtest_main apv_warnings)
+gtest_discover_tests(apvStudyToolTests TEST_PREFIX "Study." PROPERTIES LABELS unit TIMEOUT 60
+  DISCOVERY_TIMEOUT 60)
