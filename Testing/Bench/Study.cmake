@@ -1,12 +1,14 @@
 # The accuracy-time study (README "Accuracy–time study"): the converged
 # reference renderer apvReference, independent of the numerical core (it
-# links apvScenes and VTK, never apv_rendering_core or the mapper), and its
-# tests. Included from FrameTime.cmake, after VTK, OpenEXR and apvScenes.
+# links apvScenes and VTK, never apv_rendering_core or the mapper), the
+# image comparison apvCompareImages, and their tests. Included from
+# FrameTime.cmake, after VTK, OpenEXR and apvScenes.
 include(GoogleTest)
 set(apv_study_dir "${CMAKE_CURRENT_LIST_DIR}")
 add_library(apvStudyTools STATIC
   "${apv_study_dir}/ReferenceRenderer.cxx"
-  "${apv_study_dir}/ImageFiles.cxx")
+  "${apv_study_dir}/ImageFiles.cxx"
+  "${apv_study_dir}/ImageCompare.cxx")
 target_include_directories(apvStudyTools PUBLIC "${apv_study_dir}")
 target_link_libraries(apvStudyTools
   PUBLIC apvScenes VTK::CommonCore VTK::CommonDataModel VTK::CommonMath VTK::RenderingCore
@@ -15,10 +17,20 @@ target_link_libraries(apvStudyTools
 
 add_executable(apvReference "${apv_study_dir}/apvReference.cxx")
 target_link_libraries(apvReference PRIVATE apvStudyTools nlohmann_json::nlohmann_json apv_warnings)
+add_executable(apvCompareImages "${apv_study_dir}/apvCompareImages.cxx")
+target_link_libraries(apvCompareImages PRIVATE apvStudyTools apv_warnings)
 
-# Closed forms and convergence of the reference (label: unit; no X display needed, a few seconds).
+# Closed forms and convergence of the reference, the image files and error
+# figures (label: unit; no X display needed, a few seconds).
 add_executable(apvStudyToolTests
-  "${apv_study_dir}/TestReferenceRenderer.cxx")
+  "${apv_study_dir}/TestReferenceRenderer.cxx"
+  "${apv_study_dir}/TestCompareImages.cxx")
 target_link_libraries(apvStudyToolTests PRIVATE apvStudyTools GTest::gtest_main apv_warnings)
 gtest_discover_tests(apvStudyToolTests TEST_PREFIX "Study." PROPERTIES LABELS unit TIMEOUT 60
   DISCOVERY_TIMEOUT 60)
+
+# The two tools from the command line on a tiny scene (label: bench).
+add_test(NAME Bench.StudyTools
+  COMMAND bash "${apv_study_dir}/test-study-tools.sh" $<TARGET_FILE:apvReference>
+    $<TARGET_FILE:apvCompareImages> "${PROJECT_BINARY_DIR}/Testing/Temporary")
+set_tests_properties(Bench.StudyTools PROPERTIES LABELS bench TIMEOUT 60)
