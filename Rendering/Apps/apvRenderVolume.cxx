@@ -91,6 +91,27 @@ struct Options
   std::exit(2);
 }
 
+/// std::stod / std::stoi of the whole text: alone they read a leading
+/// number and ignore what follows, so "1/4" would silently be 1. Throw
+/// std::invalid_argument (a std::logic_error) on trailing text.
+double ToDouble(const std::string& text)
+{
+  std::size_t used = 0;
+  const double v = std::stod(text, &used);
+  if (used != text.size())
+    throw std::invalid_argument("trailing text");
+  return v;
+}
+
+int ToInt(const std::string& text)
+{
+  std::size_t used = 0;
+  const int v = std::stoi(text, &used);
+  if (used != text.size())
+    throw std::invalid_argument("trailing text");
+  return v;
+}
+
 Options Parse(int argc, char* argv[])
 {
   Options o;
@@ -127,35 +148,35 @@ Options Parse(int argc, char* argv[])
       else if (a == "--sampling")
         o.Sampling = value();
       else if (a == "--sample-distance")
-        o.SampleDistance = std::stod(value());
+        o.SampleDistance = ToDouble(value());
       else if (a == "--threads")
-        o.Threads = std::stoi(value());
+        o.Threads = ToInt(value());
       else if (a == "--repeat")
-        o.Repeat = std::max(1, std::stoi(value()));
+        o.Repeat = std::max(1, ToInt(value()));
       else if (a == "--points")
-        o.Points = std::stoi(value());
+        o.Points = ToInt(value());
       else if (a == "--tolerance-depth")
-        o.ToleranceDepth = std::stod(value());
+        o.ToleranceDepth = ToDouble(value());
       else if (a == "--tolerance-number")
-        o.ToleranceNumber = std::stoi(value());
+        o.ToleranceNumber = ToInt(value());
       else if (a == "--tolerance-range")
-        o.ToleranceRange = std::stod(value());
+        o.ToleranceRange = ToDouble(value());
       else if (a == "--quantization")
         o.Quantization = value();
       else if (a == "--preintegration")
         o.Preintegration = value();
       else if (a == "--patch-size")
-        o.PatchSize = std::stoi(value());
+        o.PatchSize = ToInt(value());
       else if (a == "--compositing")
         o.Compositing = value();
       else if (a == "--fractional-lookup")
-        o.FractionalLookup = std::stoi(value());
+        o.FractionalLookup = ToInt(value());
       else if (a == "--merge-transparent")
-        o.MergeTransparent = std::stoi(value());
+        o.MergeTransparent = ToInt(value());
       else if (a == "--depth-slices")
-        o.DepthSlices = std::stoi(value());
+        o.DepthSlices = ToInt(value());
       else if (a == "--table-size")
-        o.TableSize = std::stoi(value());
+        o.TableSize = ToInt(value());
       else if (a == "--print-volume-info")
         o.PrintVolumeInfo = true;
       else

@@ -34,3 +34,14 @@ add_test(NAME Bench.StudyTools
   COMMAND bash "${apv_study_dir}/test-study-tools.sh" $<TARGET_FILE:apvReference>
     $<TARGET_FILE:apvCompareImages> "${PROJECT_BINARY_DIR}/Testing/Temporary")
 set_tests_properties(Bench.StudyTools PROPERTIES LABELS bench TIMEOUT 60)
+
+# The accuracy-time study's smoke run (README "Accuracy–time study"): one
+# small scene (marschner_lobb at 128x128), a handful of configurations, one
+# round of one frame, a coarse reference; the script checks that its CSV,
+# Markdown and plot were written and that the PSNRs are finite and ordered
+# (uniform at 1/4 voxel beats 2 voxels). It renders, so it needs an X
+# display (scripts/test.sh provides one; alone, the script starts xvfb-run).
+add_test(NAME Bench.StudySmoke
+  COMMAND /usr/bin/python3 "${apv_study_dir}/study.py" --quick --threads 2
+    --build "${PROJECT_BINARY_DIR}" --out "${PROJECT_BINARY_DIR}/bench/study-smoke")
+set_tests_properties(Bench.StudySmoke PROPERTIES LABELS bench TIMEOUT 300)
