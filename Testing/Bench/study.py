@@ -516,6 +516,10 @@ def header_lines(h):
             f"- commit: `{h['commit']}`", f"- reproduce: `{h['command']}`"]
 
 
+def count(n, word):
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
 def fmt(x, digits=2):
     if isinstance(x, str):
         return x
@@ -591,8 +595,8 @@ def scene_report(name, info, results, reference, head, fit, header, o, size):
     lines += [
         f"Scene `{info['scene_file']}`, {size} pixels, volume {info['dims']} "
         f"(smallest spacing {info['min_spacing']:.6g}, {info['volume_bytes'] / 2**20:.1f} MiB), "
-        f"{o.threads} threads; every configuration run {o.rounds} times interleaved, each run "
-        f"{o.repeat} frames; a run's time is its median frame (whole `vtkRenderWindow::Render`); the table "
+        f"{count(o.threads, 'thread')}; every configuration run in {count(o.rounds, 'round')}, interleaved, "
+        f"each run {count(o.repeat, 'frame')}; a run's time is its median frame (whole `vtkRenderWindow::Render`); the table "
         f"gives the median over the rounds and the lowest and highest round.", "",
         f"Reference: `apvReference`, midpoint rule at {reference['step_voxels']:g} voxel "
         f"({reference['step_world']:.4g} world units), RMS change on the last halving "
@@ -710,8 +714,8 @@ def summary(out, header):
         with open(os.path.join(out, file)) as f:
             data = json.load(f)
         name = data["scene"]
-        lines += [f"## [{name}]({name}.md)", "", f"{data['size']} pixels, {data['threads']} threads, "
-                  f"{data['rounds']} rounds of {data['repeat']} frames, run {data['header']['date']} at "
+        lines += [f"## [{name}]({name}.md)", "", f"{data['size']} pixels, {count(data['threads'], 'thread')}, "
+                  f"{count(data['rounds'], 'round')} of {count(data['repeat'], 'frame')}, run {data['header']['date']} at "
                   f"`{data['header']['commit'][:12]}`; reference {data['reference']['step_voxels']:g} voxel"
                   + ("" if data["reference"].get("converged", True) else " (**not converged**)") + ".", "",
                   "| level | PSNR (dB) | adaptive over uniform | ours over fixed point | ours over GPU |",
@@ -809,7 +813,8 @@ def scaling(tools, configs, o, header, log):
 
     lines = ["# Accuracy–time study: scaling", ""] + header_lines(header) + [""]
     lines += [f"Scene {SCALING['scene']}; configurations {', '.join(SCALING['configurations'])} (sample distances "
-              f"in voxels of each volume); {o.rounds} interleaved rounds of {o.repeat} frames; median frame time "
+              f"in voxels of each volume); {count(o.rounds, 'interleaved round')} of {count(o.repeat, 'frame')}; "
+              f"median frame time "
               f"over the rounds, spread lowest-highest. Image size at {base_size} for the volume and thread rows; "
               f"{o.threads} threads except in the thread rows.", ""]
     titles = {"image": "image size (pixels per side)", "volume": "volume size (points per side)",
