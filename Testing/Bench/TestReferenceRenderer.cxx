@@ -139,6 +139,24 @@ TEST(ReferenceIntegration, LinearColourClosedFormSecondOrder)
   EXPECT_NEAR(ratio, 4.0, 0.1) << "the midpoint rule is second order";
 }
 
+// tau(t) = a + b t, constant colour: A = 1 - exp(-(a L + b L^2 / 2)), RGB = c A.
+// The midpoint rule integrates a linear tau exactly, so this holds at any step.
+TEST(ReferenceIntegration, LinearExtinctionIsExactAtAnyStep)
+{
+  const double a = 0.2, b = 1.5, length = 1.7, c = 0.7;
+  const double exact = 1.0 - std::exp(-(a * length + 0.5 * b * length * length));
+  for (double step : { 1e-3, 0.05, 0.3, 1.0 })
+  {
+    const apvReference::RaySum sum = IntegrateMidpoint(
+      [&](double t) {
+        return Emission{ a + b * t, { c, c, c } };
+      },
+      0.0, length, step);
+    EXPECT_NEAR(sum.RGBA[3], exact, 1e-12) << step;
+    EXPECT_NEAR(sum.RGBA[1], c * exact, 1e-12) << step;
+  }
+}
+
 /// A = 1 - exp(-(1/u) int_0^L -ln g(z) dz) with g = 1 - o linear in z from
 /// g0 (z = 0) to g1 (z = L): int ln g = L / (g1 - g0) [g ln g - g]_{g0}^{g1}.
 double RampAlpha(double o0, double o1, double length, double unit)
