@@ -12,15 +12,20 @@
 //                   [--preintegration paper|accurate] [--patch-size CELLS]
 //                   [--fractional-lookup 0|1] [--merge-transparent 0|1]
 //                   [--compositing preintegrated|post-classification]
+//                   [--merging paper|error] [--tolerance-error PER_VOXEL]
+//                   [--depth-slices Q] [--table-size N]
+//   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
 #include "vtkCamera.h"
+#include "vtkDataArray.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
 #include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
 #include "vtkNew.h"
 #include "vtkPNGWriter.h"
+#include "vtkPointData.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPTools.h"
@@ -62,14 +67,15 @@ struct Options
   double ToleranceRange = -1.0;
   std::string Merging; // "": the mapper's default; paper or error
   double ToleranceError = -1.0;
-  int DepthSlices = 0; // 0: the mapper's default
-  int TableSize = 0;
   std::string Quantization = "improved";
   std::string Preintegration = "accurate";
   int PatchSize = 0;         // 0: the mapper's default
   int FractionalLookup = -1; // < 0: the mapper's default
   int MergeTransparent = -1; // < 0: the mapper's default
   std::string Compositing = "preintegrated";
+  int DepthSlices = 0; // 0: the mapper's default (q of PreIntTable[q][n][n])
+  int TableSize = 0;   // 0: the mapper's default (n, the transfer-function entries)
+  bool PrintVolumeInfo = false;
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -82,11 +88,32 @@ struct Options
        "         [--sample-distance D] [--threads N] [--repeat N] [--points N]\n"
        "         [--tolerance-depth VOXELS] [--tolerance-number N] [--tolerance-range FRACTION]\n"
        "         [--merging paper|error] [--tolerance-error PER_VOXEL]\n"
-       "         [--depth-slices Q] [--table-size N]\n"
        "         [--quantization paper|improved] [--preintegration paper|accurate]\n"
        "         [--patch-size CELLS] [--fractional-lookup 0|1] [--merge-transparent 0|1]\n"
-       "         [--compositing preintegrated|post-classification]\n";
+       "         [--compositing preintegrated|post-classification]\n"
+       "         [--depth-slices Q] [--table-size N] [--print-volume-info]\n";
   std::exit(2);
+}
+
+/// std::stod / std::stoi of the whole text: alone they read a leading
+/// number and ignore what follows, so "1/4" would silently be 1. Throw
+/// std::invalid_argument (a std::logic_error) on trailing text.
+double ToDouble(const std::string& text)
+{
+  std::size_t used = 0;
+  const double v = std::stod(text, &used);
+  if (used != text.size())
+    throw std::invalid_argument("trailing text");
+  return v;
+}
+
+int ToInt(const std::string& text)
+{
+  std::size_t used = 0;
+  const int v = std::stoi(text, &used);
+  if (used != text.size())
+    throw std::invalid_argument("trailing text");
+  return v;
 }
 
 Options Parse(int argc, char* argv[])
@@ -125,39 +152,41 @@ Options Parse(int argc, char* argv[])
       else if (a == "--sampling")
         o.Sampling = value();
       else if (a == "--sample-distance")
-        o.SampleDistance = std::stod(value());
+        o.SampleDistance = ToDouble(value());
       else if (a == "--threads")
-        o.Threads = std::stoi(value());
+        o.Threads = ToInt(value());
       else if (a == "--repeat")
-        o.Repeat = std::max(1, std::stoi(value()));
+        o.Repeat = std::max(1, ToInt(value()));
       else if (a == "--points")
-        o.Points = std::stoi(value());
+        o.Points = ToInt(value());
       else if (a == "--tolerance-depth")
-        o.ToleranceDepth = std::stod(value());
+        o.ToleranceDepth = ToDouble(value());
       else if (a == "--tolerance-number")
-        o.ToleranceNumber = std::stoi(value());
+        o.ToleranceNumber = ToInt(value());
       else if (a == "--tolerance-range")
-        o.ToleranceRange = std::stod(value());
+        o.ToleranceRange = ToDouble(value());
       else if (a == "--merging")
         o.Merging = value();
       else if (a == "--tolerance-error")
-        o.ToleranceError = std::stod(value());
-      else if (a == "--depth-slices")
-        o.DepthSlices = std::stoi(value());
-      else if (a == "--table-size")
-        o.TableSize = std::stoi(value());
+        o.ToleranceError = ToDouble(value());
       else if (a == "--quantization")
         o.Quantization = value();
       else if (a == "--preintegration")
         o.Preintegration = value();
       else if (a == "--patch-size")
-        o.PatchSize = std::stoi(value());
+        o.PatchSize = ToInt(value());
       else if (a == "--compositing")
         o.Compositing = value();
       else if (a == "--fractional-lookup")
-        o.FractionalLookup = std::stoi(value());
+        o.FractionalLookup = ToInt(value());
       else if (a == "--merge-transparent")
-        o.MergeTransparent = std::stoi(value());
+        o.MergeTransparent = ToInt(value());
+      else if (a == "--depth-slices")
+        o.DepthSlices = ToInt(value());
+      else if (a == "--table-size")
+        o.TableSize = ToInt(value());
+      else if (a == "--print-volume-info")
+        o.PrintVolumeInfo = true;
       else
         Usage("unknown option " + a);
     }
@@ -178,7 +207,37 @@ Options Parse(int argc, char* argv[])
     Usage("--quantization is paper or improved, got '" + o.Quantization + "'");
   if (o.Preintegration != "paper" && o.Preintegration != "accurate")
     Usage("--preintegration is paper or accurate, got '" + o.Preintegration + "'");
+  if (o.DepthSlices < 0 || o.TableSize < 0)
+    Usage("--depth-slices and --table-size take a positive number");
   return o;
+}
+
+/// The volume's geometry, type and range as `key: value` lines, for scripts
+/// (the study derives its sample distances from the smallest spacing, for
+/// every volume format the scene loader reads).
+void PrintVolumeInfo(vtkImageData* image, int width, int height)
+{
+  int dims[3];
+  double spacing[3], origin[3], bounds[6], range[2];
+  image->GetDimensions(dims);
+  image->GetSpacing(spacing);
+  image->GetOrigin(origin);
+  image->GetBounds(bounds);
+  vtkDataArray* scalars = image->GetPointData()->GetScalars();
+  scalars->GetRange(range);
+  std::cout.precision(17); // the study computes sample distances from these
+  std::cout << "dims: " << dims[0] << " " << dims[1] << " " << dims[2] << "\n"
+            << "spacing: " << spacing[0] << " " << spacing[1] << " " << spacing[2] << "\n"
+            << "min-spacing: " << std::min(spacing[0], std::min(spacing[1], spacing[2])) << "\n"
+            << "origin: " << origin[0] << " " << origin[1] << " " << origin[2] << "\n"
+            << "bounds: " << bounds[0] << " " << bounds[1] << " " << bounds[2] << " " << bounds[3]
+            << " " << bounds[4] << " " << bounds[5] << "\n"
+            << "scalar-type: " << scalars->GetDataTypeAsString() << "\n"
+            << "scalar-range: " << range[0] << " " << range[1] << "\n"
+            << "volume-bytes: "
+            << static_cast<long long>(scalars->GetNumberOfValues()) * scalars->GetDataTypeSize()
+            << "\n"
+            << "image: " << width << "x" << height << "\n";
 }
 }
 
@@ -195,6 +254,11 @@ int main(int argc, char* argv[])
     {
       width = scene.File ? scene.File->ImageSize[0] : 800;
       height = scene.File ? scene.File->ImageSize[1] : 800;
+    }
+    if (options.PrintVolumeInfo)
+    {
+      PrintVolumeInfo(scene.Image, width, height);
+      return 0;
     }
 
     vtkNew<vtkVolume> volume;
@@ -231,16 +295,16 @@ int main(int argc, char* argv[])
             : vtkAdaptivePreintegratedVolumeMapper::ERROR_BOUNDED_MERGING);
       if (options.ToleranceError >= 0.0)
         ours->SetToleranceError(options.ToleranceError);
-      if (options.DepthSlices > 0)
-        ours->SetDepthSlices(options.DepthSlices);
-      if (options.TableSize > 0)
-        ours->SetTransferFunctionSize(options.TableSize);
       ours->SetQuantizationMode(options.Quantization == "paper"
           ? vtkAdaptivePreintegratedVolumeMapper::PAPER_QUANTIZATION
           : vtkAdaptivePreintegratedVolumeMapper::IMPROVED_QUANTIZATION);
       ours->SetPreintegrationMode(options.Preintegration == "paper"
           ? vtkAdaptivePreintegratedVolumeMapper::PAPER_PREINTEGRATION
           : vtkAdaptivePreintegratedVolumeMapper::ACCURATE_PREINTEGRATION);
+      if (options.DepthSlices > 0)
+        ours->SetDepthSlices(options.DepthSlices);
+      if (options.TableSize > 0)
+        ours->SetTransferFunctionSize(options.TableSize);
       volume->SetMapper(ours);
     }
     else
@@ -293,6 +357,16 @@ int main(int argc, char* argv[])
       // Whole frames for both mappers: casting, compositing and drawing.
       seconds.push_back(timer->GetElapsedTime());
     }
+    if (options.Repeat > 1)
+    {
+      // The timed frames after the first were rendered with the camera turned
+      // by up to (Repeat - 1) 1e-3 degrees; the images written and the
+      // sample count must be of the scene's own camera (the accuracy study
+      // scores them against a reference of that camera): one more, untimed
+      // frame with it.
+      apvScenes::PlaceCamera(scene, renderer);
+      window->Render();
+    }
     std::vector<double> sorted = seconds;
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
@@ -322,6 +396,8 @@ int main(int argc, char* argv[])
       std::cout << "linear-patches: " << ours->GetLastNumberOfLinearPatchVisits() << "\n";
       std::cout << "cast-seconds-last: " << ours->GetLastRenderSeconds() << "\n";
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
+      std::cout << "depth-slices: " << ours->GetDepthSlices() << "\n";
+      std::cout << "table-size: " << ours->GetTransferFunctionSize() << "\n";
     }
     std::cout << "mapper: " << options.Mapper << "\n"
               << "threads: "
