@@ -124,7 +124,7 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , MergeCriterion(ERROR_BOUNDED_MERGING)
   , ToleranceError(1e-3)
   , TransferFunctionSize(256)
-  , DepthSlices(64)
+  , DepthSlices(0)
   , QuantizationMode(IMPROVED_QUANTIZATION)
   , PreintegrationMode(ACCURATE_PREINTEGRATION)
   , FractionalLookup(true)
@@ -145,6 +145,16 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
 
 //------------------------------------------------------------------------------
 vtkAdaptivePreintegratedVolumeMapper::~vtkAdaptivePreintegratedVolumeMapper() = default;
+
+//------------------------------------------------------------------------------
+int vtkAdaptivePreintegratedVolumeMapper::GetDepthSlicesInUse() const
+{
+  if (this->DepthSlices > 0)
+  {
+    return this->DepthSlices;
+  }
+  return this->QuantizationMode == IMPROVED_QUANTIZATION ? 16 : 64;
+}
 
 //------------------------------------------------------------------------------
 void vtkAdaptivePreintegratedVolumeMapper::ReleaseGraphicsResources(vtkWindow* window)
@@ -392,7 +402,8 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
   apv::PreintegrationSettings tableSettings;
   apv::DepthQuantizerParameters slices;
-  slices.Q = this->DepthSlices;
+  const int q = this->GetDepthSlicesInUse();
+  slices.Q = q;
   const bool improved = this->QuantizationMode == IMPROVED_QUANTIZATION;
   if (improved && slices.Q != 64 && slices.Q > slices.S + 1)
   {
@@ -415,7 +426,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     // chroma table in the improved one (q rounded up to its blocks of 4
     // slices). Refuse sizes that would exhaust a node rather than start
     // swapping.
-    const int storedSlices = improved ? (this->DepthSlices + 3) / 4 * 4 : this->DepthSlices;
+    const int storedSlices = improved ? (q + 3) / 4 * 4 : q;
     const double gib = double(storedSlices) * this->TransferFunctionSize *
       this->TransferFunctionSize * 16.0 / double(1 << 30);
     if (gib > MaximumTableGiB)
@@ -424,7 +435,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
       std::snprintf(text, sizeof(text),
         "the preintegration table for TransferFunctionSize %d and DepthSlices %d would need "
         "%.1f GiB (limit %.1f): reduce TransferFunctionSize or DepthSlices",
-        this->TransferFunctionSize, this->DepthSlices, gib, MaximumTableGiB);
+        this->TransferFunctionSize, q, gib, MaximumTableGiB);
       throw std::runtime_error(text);
     }
     vtkNew<vtkTimerLog> tableTimer;
@@ -534,6 +545,10 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     (errorBounded || this->MergeTransparentIntervals) ? &impl.TransferFunction : nullptr;
   apv::CompositorSettings compositing;
   compositing.TerminationOpacity = this->EarlyTerminationOpacity;
+  if (settings.Sampling == apv::SamplingMethod::Uniform)
+  {
+    compositing.FixedLength = settings.Step;
+  }
   const apv::Compositor compositor = preintegrated
     ? apv::Compositor(impl.Table, compositing)
     : apv::Compositor(impl.TransferFunction, compositing);
@@ -743,7 +758,8 @@ void vtkAdaptivePreintegratedVolumeMapper::PrintSelf(ostream& os, vtkIndent inde
      << "\n";
   os << indent << "ToleranceError: " << this->ToleranceError << "\n";
   os << indent << "TransferFunctionSize: " << this->TransferFunctionSize << "\n";
-  os << indent << "DepthSlices: " << this->DepthSlices << "\n";
+  os << indent << "DepthSlices: " << this->DepthSlices
+     << " (in use: " << this->GetDepthSlicesInUse() << ")\n";
   os << indent << "QuantizationMode: "
      << (this->QuantizationMode == PAPER_QUANTIZATION ? "Paper" : "Improved") << "\n";
   os << indent << "PreintegrationMode: "

@@ -138,11 +138,26 @@ public:
 
   ///@{
   /// Entries n of the discretised transfer functions (the preintegration
-  /// table's scalar axes, default 256) and depth slices q (default 64).
+  /// table's scalar axes, default 256) and depth slices q. DepthSlices 0
+  /// (the default) means the paper's 64 in PAPER_QUANTIZATION and 16 in
+  /// IMPROVED_QUANTIZATION, whose slices carry only the colour (its opacity
+  /// is exact at any depth) and span the paper's depths at a coarser
+  /// ratio: on the study's scenes 16 slices give the image of 64 within
+  /// rounding, in a quarter of the memory the lookups read.
   vtkSetClampMacro(TransferFunctionSize, int, 2, 4096);
   vtkGetMacro(TransferFunctionSize, int);
-  vtkSetClampMacro(DepthSlices, int, 4, 1024);
+  void SetDepthSlices(int q)
+  {
+    q = q <= 0 ? 0 : (q < 4 ? 4 : (q > 1024 ? 1024 : q));
+    if (q != this->DepthSlices)
+    {
+      this->DepthSlices = q;
+      this->Modified();
+    }
+  }
   vtkGetMacro(DepthSlices, int);
+  /// The q the table is built with: DepthSlices, or its automatic value.
+  int GetDepthSlicesInUse() const;
   ///@}
 
   ///@{

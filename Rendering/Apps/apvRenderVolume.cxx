@@ -396,7 +396,7 @@ int main(int argc, char* argv[])
       std::cout << "linear-patches: " << ours->GetLastNumberOfLinearPatchVisits() << "\n";
       std::cout << "cast-seconds-last: " << ours->GetLastRenderSeconds() << "\n";
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
-      std::cout << "depth-slices: " << ours->GetDepthSlices() << "\n";
+      std::cout << "depth-slices: " << ours->GetDepthSlicesInUse() << "\n";
       std::cout << "table-size: " << ours->GetTransferFunctionSize() << "\n";
     }
     std::cout << "mapper: " << options.Mapper << "\n"

@@ -2,6 +2,7 @@
 #include "Compositor.h"
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -93,6 +94,189 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
   return terminated;
 }
 
+// A scalar prepared for the segments it bounds: TransferFunctionTable's
+// Prepare, inlined.
+struct IndexPoint
+{
+  double X;
+  int K;
+  double F;
+  double Integral;
+};
+
+inline IndexPoint PrepareIndex(const TransferFunctionTable::IndexView& v, double s)
+{
+  double x = v.IndexScale > 0.0 ? (0.5 * s - v.HalfMin) * v.IndexScale : (s > v.Min ? v.Top : 0.0);
+  x = x > 0.0 ? (x < v.Top ? x : v.Top) : 0.0; // NaN ends at 0
+  IndexPoint p;
+  p.X = x;
+  p.K = static_cast<int>(x);
+  p.K = p.K > v.LastBin ? v.LastBin : p.K;
+  p.F = x - p.K;
+  const double t0 = v.Extinctions[p.K];
+  const double t1 = v.Extinctions[p.K + 1];
+  p.Integral = v.Prefix[p.K] + p.F * (t0 + 0.5 * p.F * (t1 - t0));
+  return p;
+}
+
+using Float4 = float __attribute__((vector_size(16)));
+
+inline Float4 Load4(const float* p)
+{
+  Float4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// The improved depth mode with the fractional index, the default and the
+// hot path: the same segment integral as PreintegrationTable::
+// LookupPrepared (exact opacity from the mean extinction, chroma bilinear in
+// front index and index difference between two depth slices), written as
+// one loop so that nothing in it is a call: each sample prepared once, the
+// depth blend kept while the length repeats, and segments of the fixed
+// length (uniform sampling) looked up in one pre-blended slice.
+template <bool Stream>
+bool CompositeFractional(const PreintegrationTable& table, const float* fixedSlice,
+  double fixedLength, const Sample* samples, std::size_t count, RayAccumulator& acc,
+  double threshold)
+{
+  if (acc.Terminated)
+  {
+    return true;
+  }
+  if (count == 0)
+  {
+    return false;
+  }
+  const TransferFunctionTable::IndexView iv = table.GetTransferFunction().GetIndexView();
+  const PreintegrationTable::ChromaView cv = table.GetChromaView();
+  const double fixedTolerance = 1e-9 * fixedLength;
+  const int n = cv.N;
+  const int last = n - 1;
+
+  double c[4] = { acc.RGBA[0], acc.RGBA[1], acc.RGBA[2], acc.RGBA[3] };
+  double firstHit = acc.FirstHitDepth;
+  std::size_t used = count;
+  bool terminated = false;
+  const bool joined = Stream && acc.HasFront;
+  Sample front = joined ? acc.Front : samples[0];
+  bool frontFinite = std::isfinite(front.value);
+  IndexPoint pf = PrepareIndex(iv, front.value);
+
+  double blendLength = -1.0;
+  const float* slice0 = nullptr;
+  const float* slice1 = nullptr;
+  float w0 = 1.0f, w1 = 0.0f;
+
+  for (std::size_t k = joined ? 0 : 1; k < count; ++k)
+  {
+    const Sample back = samples[k];
+    const double length = back.depth - front.depth;
+    const bool backFinite = std::isfinite(back.value);
+    const IndexPoint pb = PrepareIndex(iv, back.value);
+    const double frontDepth = front.depth;
+    const IndexPoint p0 = pf;
+    const bool segment = frontFinite & backFinite & (length > 0.0) & std::isfinite(length);
+    front = back;
+    pf = pb;
+    frontFinite = backFinite;
+    if (!segment)
+    {
+      continue;
+    }
+    // The exact mean extinction of the ramp.
+    double tauBar;
+    if (p0.K == pb.K)
+    {
+      const double f = 0.5 * (p0.F + pb.F);
+      tauBar = iv.Extinctions[p0.K] + f * (iv.Extinctions[p0.K + 1] - iv.Extinctions[p0.K]);
+    }
+    else
+    {
+      tauBar = (pb.Integral - p0.Integral) / (pb.X - p0.X);
+    }
+    if (!(tauBar > 0.0))
+    {
+      continue;
+    }
+    const double od = length * tauBar;
+    const double alpha =
+      od < 1e-3 ? od * (1.0 - 0.5 * od * (1.0 - od * (1.0 / 3.0))) : 1.0 - ExpNonPositive(-od);
+
+    // The four entries and their weights (PreintegrationTable::Weights).
+    int i0 = static_cast<int>(p0.X);
+    i0 = i0 > n - 2 ? n - 2 : i0;
+    const double delta = pb.X - p0.X;
+    int d = static_cast<int>(delta);
+    d -= static_cast<double>(d) > delta ? 1 : 0;
+    const float fi = static_cast<float>(p0.X - i0);
+    const float fd = static_cast<float>(delta - d);
+    auto clampJ = [last](int j) { return j < 0 ? 0 : (j > last ? last : j); };
+    const std::size_t row0 = static_cast<std::size_t>(i0) * n;
+    const std::size_t e0 = row0 + clampJ(i0 + d);
+    const std::size_t e1 = row0 + clampJ(i0 + d + 1);
+    const std::size_t e2 = row0 + n + clampJ(i0 + d + 1);
+    const std::size_t e3 = row0 + n + clampJ(i0 + d + 2);
+    const float wa0 = 1.0f - fi, wb0 = 1.0f - fd;
+    const Float4 q0 = { wa0 * wb0, wa0 * wb0, wa0 * wb0, wa0 * wb0 };
+    const Float4 q1 = { wa0 * fd, wa0 * fd, wa0 * fd, wa0 * fd };
+    const Float4 q2 = { fi * wb0, fi * wb0, fi * wb0, fi * wb0 };
+    const Float4 q3 = { fi * fd, fi * fd, fi * fd, fi * fd };
+    Float4 sum;
+    if (fixedSlice && std::fabs(length - fixedLength) <= fixedTolerance)
+    {
+      sum = q0 * Load4(fixedSlice + 4 * e0) + q1 * Load4(fixedSlice + 4 * e1) +
+        q2 * Load4(fixedSlice + 4 * e2) + q3 * Load4(fixedSlice + 4 * e3);
+    }
+    else
+    {
+      if (length != blendLength)
+      {
+        const DepthQuantizer::Blend b =
+          cv.Quantizer->Interpolate(length * cv.InvNormalisationLength);
+        slice0 = table.GetChromaSlice(b.Slice0);
+        slice1 = table.GetChromaSlice(b.Slice1);
+        w1 = static_cast<float>(b.Weight1);
+        w0 = 1.0f - w1;
+        blendLength = length;
+      }
+      const std::size_t s = cv.EntryStride;
+      const Float4 a = q0 * Load4(slice0 + s * e0) + q1 * Load4(slice0 + s * e1) +
+        q2 * Load4(slice0 + s * e2) + q3 * Load4(slice0 + s * e3);
+      const Float4 b = q0 * Load4(slice1 + s * e0) + q1 * Load4(slice1 + s * e1) +
+        q2 * Load4(slice1 + s * e2) + q3 * Load4(slice1 + s * e3);
+      sum = Float4{ w0, w0, w0, w0 } * a + Float4{ w1, w1, w1, w1 } * b;
+    }
+    // Chroma weight 0: all the interpolated entries are transparent.
+    const double scale = sum[3] > 0.0f ? alpha / sum[3] : 0.0;
+    if (firstHit == std::numeric_limits<double>::infinity())
+    {
+      firstHit = frontDepth;
+    }
+    const double t = 1.0 - c[3];
+    c[0] += t * (scale * sum[0]);
+    c[1] += t * (scale * sum[1]);
+    c[2] += t * (scale * sum[2]);
+    c[3] += t * alpha;
+    if (c[3] >= threshold)
+    {
+      terminated = true;
+      used = k + 1;
+      break;
+    }
+  }
+  acc.RGBA = { c[0], c[1], c[2], c[3] };
+  acc.FirstHitDepth = firstHit;
+  acc.SamplesUsed += used;
+  acc.Terminated = terminated;
+  if (Stream)
+  {
+    acc.Front = samples[count - 1];
+    acc.HasFront = true;
+  }
+  return terminated;
+}
+
 } // namespace
 
 void CompositeBehind(RayAccumulator& front, const RayAccumulator& back)
@@ -125,6 +309,12 @@ Compositor::Compositor(const PreintegrationTable& table, const CompositorSetting
     throw std::invalid_argument("Compositor: the preintegration table is not built");
   }
   CheckThreshold(settings.TerminationOpacity);
+  const PreintegrationSettings& t = table.GetSettings();
+  if (settings.FixedLength > 0.0 && std::isfinite(settings.FixedLength) &&
+    t.Quantizer.GetMode() == DepthQuantizerMode::Improved && t.FractionalIndex)
+  {
+    this->FixedLengthSlice = table.BlendedSlice(settings.FixedLength);
+  }
 }
 
 Compositor::Compositor(const TransferFunctionTable& tf, const CompositorSettings& settings)
@@ -160,6 +350,12 @@ bool Compositor::Run(const Sample* samples, std::size_t count, RayAccumulator& a
     const PreintegrationSettings& settings = table.GetSettings();
     if (settings.Quantizer.GetMode() == DepthQuantizerMode::Improved && settings.FractionalIndex)
     {
+      return CompositeFractional<Stream>(table,
+        this->FixedLengthSlice.empty() ? nullptr : this->FixedLengthSlice.data(),
+        this->Settings.FixedLength, samples, count, acc, threshold);
+    }
+    if (false)
+    {
       // Segments come in order: the back sample of one is the front of the
       // next, so each sample is prepared once (kept by its value; NaN never
       // gets here), and the depth blend is kept while the length repeats.
@@ -167,13 +363,19 @@ bool Compositor::Run(const Sample* samples, std::size_t count, RayAccumulator& a
       TransferFunctionTable::IndexPoint kept{}; // read only once keptValue is set
       double keptValue = std::numeric_limits<double>::quiet_NaN();
       PreintegrationTable::DepthBlendCache blend;
+      const float* fixedSlice =
+        this->FixedLengthSlice.empty() ? nullptr : this->FixedLengthSlice.data();
+      const double fixed = this->Settings.FixedLength;
+      const double fixedTolerance = 1e-9 * fixed;
       return CompositeSegments<Stream>(samples, count, acc, threshold,
         [&](double front, double back, double length, double* out)
         {
           const TransferFunctionTable::IndexPoint f = front == keptValue ? kept : tf.Prepare(front);
           kept = tf.Prepare(back);
           keptValue = back;
-          const RGBA e = table.LookupPrepared(f, kept, length, blend);
+          const RGBA e = fixedSlice && std::fabs(length - fixed) <= fixedTolerance
+            ? table.LookupBlended(f, kept, length, fixedSlice)
+            : table.LookupPrepared(f, kept, length, blend);
           out[0] = e[0];
           out[1] = e[1];
           out[2] = e[2];

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstddef>
 #include <limits>
+#include <vector>
 
 namespace apv
 {
@@ -66,6 +67,11 @@ struct CompositorSettings
   /// (remaining opacity below 255/32767). Any value above 1 (or infinity)
   /// disables termination. Must be > 0.
   double TerminationOpacity = 0.99;
+  /// The length of most segments, when there is one (uniform sampling's
+  /// step, world units), or 0. Segments of that length (to 1e-9 relative:
+  /// k * step - (k - 1) * step rounds) are composited through one chroma
+  /// slice blended for it in advance (PreintegrationTable::BlendedSlice).
+  double FixedLength = 0.0;
 };
 
 /**
@@ -122,6 +128,7 @@ private:
   CompositorSettings Settings;
   const PreintegrationTable* Table = nullptr;
   const TransferFunctionTable* TF = nullptr;
+  std::vector<float> FixedLengthSlice;
 };
 
 } // namespace apv

@@ -2,6 +2,7 @@
 #include "PatchSampler.h"
 
 #include "ExtremalPoints.h"
+#include "Inline.h"
 #include "RayCellCubic.h"
 
 #include <algorithm>
@@ -128,15 +129,19 @@ inline void VertexRange(const CellValues& v, double& lo, double& hi)
 /// the cell of `box` that holds it (clamped into the box, so a point that
 /// rounding put a hair outside is taken from the nearest cell).
 template <typename T>
-inline double FieldAt(const PatchView<T>& volume, const PatchBox& box, const double p[3])
+APV_ALWAYS_INLINE double FieldAt(const PatchView<T>& volume, const PatchBox& box, const double p[3])
 {
   std::ptrdiff_t offset = 0;
   double f[3];
   for (int a = 0; a < 3; ++a)
   {
-    double c = std::floor(p[a]);
-    c = std::min(std::max(c, static_cast<double>(box.firstCell[a])),
-      static_cast<double>(box.firstCell[a] + box.cells[a] - 1));
+    // Truncation is the floor here: the point lies in the box, at most a
+    // rounding hair below its lower face (which truncation maps to 0, and
+    // the clamp takes to the box anyway).
+    int c = static_cast<int>(p[a]);
+    c = c < box.firstCell[a] ? box.firstCell[a] : c;
+    const int last = box.firstCell[a] + box.cells[a] - 1;
+    c = c > last ? last : c;
     f[a] = p[a] - c;
     offset += static_cast<std::ptrdiff_t>(c) * volume.strides[a];
   }
@@ -164,7 +169,9 @@ inline double FieldAt(const PatchView<T>& volume, const PatchBox& box, const dou
 /// p0 + u dp, u in [0, 1]). The pieces tile [tEnter, tExit] exactly: each
 /// starts where the previous one ended, the last ends at tExit. Returns the
 /// number of pieces.
-template <typename T, typename Visitor>
+/// CheckFinite false: the caller knows every value of the box is finite
+/// (PatchStatistics::NonFinite), and valid is always true.
+template <bool CheckFinite = true, typename T, typename Visitor>
 std::uint64_t WalkCells(const PatchView<T>& volume, const PatchBox& box, const RayAxes& r,
   double tEnter, double tExit, Visitor& visit)
 {
@@ -206,7 +213,7 @@ std::uint64_t WalkCells(const PatchView<T>& volume, const PatchBox& box, const R
   {
     v[c] = static_cast<double>(base[off[c]]);
   }
-  bool valid = AllFinite<T>(v);
+  bool valid = !CheckFinite || AllFinite<T>(v);
 
   // The four vertices with bit `a` clear, per axis: after a single step along
   // a, the vertices of the face shared with the previous cell are moved
@@ -283,7 +290,7 @@ std::uint64_t WalkCells(const PatchView<T>& volume, const PatchBox& box, const R
         v[c] = static_cast<double>(base[off[c]]);
       }
     }
-    valid = AllFinite<T>(v);
+    valid = !CheckFinite || AllFinite<T>(v);
   }
   return pieces;
 }
@@ -364,19 +371,23 @@ protected:
 /// are kept (their deviation from the chord of a longer interval is part of
 /// its error bound), with the largest deviation bound of the pieces between
 /// them.
+/// ErrorBound: the error criterion (compiled apart, so that neither
+/// criterion's per-cell code branches on the other).
+template <bool ErrorBound>
 class AdaptiveBuilder : public RunBuilder
 {
 public:
+  static constexpr bool ErrorMode = ErrorBound;
+
   AdaptiveBuilder(SampleList& out, const AdaptiveTolerances& tol)
     : RunBuilder(out)
     , Tol(tol)
-    , ErrorMode(tol.Criterion == MergeCriterion::ErrorBound && tol.TransferFunction)
   {
   }
 
   void Begin() { this->BeginRun(); }
 
-  void operator()(
+  APV_ALWAYS_INLINE void operator()(
     double ta, double tb, const CellValues& v, bool valid, const Point3& p0, const Point3& dp)
   {
     if (!valid)
@@ -409,19 +420,10 @@ public:
     const double noise = kFlatNoise * (hi - lo);
     const double qEnd = (c.c3 + c.c2) + c.c1;
 
-    if (this->ErrorMode)
+    if constexpr (ErrorMode)
     {
-      // The whole cell as one piece, if its bound allows: the field in the
-      // cell lies within its vertex range, and departs from the piece's
-      // chord by at most max|s''| / 8 (s'' = 2 c2 + 6 c3 u is linear in u).
-      const double curvature = std::max(std::fabs(2.0 * c.c2), std::fabs(2.0 * c.c2 + 6.0 * c.c3));
-      const double deviation = 0.125 * curvature;
-      const double sensitivity = this->Tol.TransferFunction->Sensitivity(lo, hi);
-      if (deviation * sensitivity <= this->Tol.Error)
-      {
-        this->Piece(tb, c.c0 + qEnd, 0, false, deviation, sensitivity);
-        return;
-      }
+      this->ErrorBoundedCell(c, ta, tb, lo, hi, noise);
+      return;
     }
 
     // Monotonicity is decided on q(u) = s(u) - c0, which carries no offset,
@@ -494,7 +496,7 @@ public:
 private:
   // The first valid piece after the run's start or a gap starts a stretch
   // at (ta, value).
-  void StartRun(double ta, double value)
+  APV_ALWAYS_INLINE void StartRun(double ta, double value)
   {
     if (this->ResumeAt(ta, value))
     {
@@ -516,42 +518,84 @@ private:
   void MonotonePiece(const Cubic& c, double ta, double len, double u0, double q0, double u1,
     double q1, double t1, int dir, bool extremum)
   {
-    if (this->ErrorMode)
-    {
-      this->ErrorBoundedPiece(c, ta, len, u0, q0, u1, q1, t1);
-      return;
-    }
     this->Subdivide(c, ta, len, u0, q0, u1, q1, dir);
     this->Piece(t1, c.c0 + q1, dir, extremum, 0.0, 0.0);
   }
 
-  /// Error criterion: the monotone piece cut into the fewest equal parts
-  /// whose bound passes (the chord deviation of a part falls with the
-  /// square of its length), at most kMaxSubdivision.
-  void ErrorBoundedPiece(
-    const Cubic& c, double ta, double len, double u0, double q0, double u1, double q1, double t1)
+  /// How far the cubic strays from its chord over [a, b] (cell parameter):
+  /// e(u) = q(u) - chord(u) = (u - a)(u - b)(c3 (u + a + b) + c2), so
+  /// |e| <= (b - a)^2 / 4 * max |c3 (u + a + b) + c2| over [a, b], a linear
+  /// function: its larger end.
+  static double ChordBound(const Cubic& c, double a, double b)
   {
-    const double lo = c.c0 + std::min(q0, q1);
-    const double hi = c.c0 + std::max(q0, q1);
-    const double du = u1 - u0;
-    const double curvature =
-      std::max(std::fabs(2.0 * c.c2 + 6.0 * c.c3 * u0), std::fabs(2.0 * c.c2 + 6.0 * c.c3 * u1));
-    const double deviation = 0.125 * curvature * du * du;
-    // The parts' values lie in the piece's: its sensitivity bounds theirs.
+    const double w = b - a;
+    const double ends =
+      std::max(std::fabs(c.c3 * (2.0 * a + b) + c.c2), std::fabs(c.c3 * (a + 2.0 * b) + c.c2));
+    return 0.25 * w * w * ends;
+  }
+
+  /// Error criterion: the cell's piece [ta, tb] as one piece if its bound
+  /// passes; otherwise cut at its extremal points (the monotone pieces stray
+  /// far less from their chords) and each piece into the fewest equal parts
+  /// whose bounds pass (a part's bound falls with the square of its length),
+  /// at most kMaxSubdivision. The values of the cell lie within its vertex
+  /// range [lo, hi]: one sensitivity for all its pieces.
+  APV_ALWAYS_INLINE void ErrorBoundedCell(
+    const Cubic& c, double ta, double tb, double lo, double hi, double noise)
+  {
     const double sensitivity = this->Tol.TransferFunction->Sensitivity(lo, hi);
-    const double error = deviation * sensitivity;
-    int parts = 1;
-    if (error > this->Tol.Error)
+    const double error = this->Tol.Error;
+    const double whole = ChordBound(c, 0.0, 1.0);
+    auto q = [&c](double u) { return ((c.c3 * u + c.c2) * u + c.c1) * u; };
+    if (whole * sensitivity <= error)
     {
-      const double needed = std::ceil(std::sqrt(error / this->Tol.Error));
-      parts = needed < kMaxSubdivision ? static_cast<int>(needed) : kMaxSubdivision;
+      this->Piece(tb, c.c0 + ((c.c3 + c.c2) + c.c1), 0, false, whole, sensitivity);
+      return;
     }
-    const double partDeviation = deviation / (double(parts) * parts);
-    for (int k = 1; k <= parts; ++k)
+    const double len = tb - ta;
+    double breaks[3];
+    double depths[3];
+    int pieces = 0;
+    const double a1 = std::fabs(c.c1), a2 = std::fabs(c.c2), a3 = std::fabs(c.c3);
+    if (a1 + a2 + a3 > noise && !(a1 > 2.0 * a2 + 3.0 * a3))
     {
-      const double u = k == parts ? u1 : u0 + du * (static_cast<double>(k) / parts);
-      const double qu = k == parts ? q1 : ((c.c3 * u + c.c2) * u + c.c1) * u;
-      this->Piece(k == parts ? t1 : ta + u * len, c.c0 + qu, 0, false, partDeviation, sensitivity);
+      std::array<double, 2> roots;
+      const int n = ExtremalPoints(c, 0.0, 1.0, roots);
+      double tPrev = ta;
+      for (int k = 0; k < n; ++k)
+      {
+        const double t = ta + roots[k] * len;
+        if (t > tPrev && t < tb)
+        {
+          breaks[pieces] = roots[k];
+          depths[pieces++] = t;
+          tPrev = t;
+        }
+      }
+    }
+    breaks[pieces] = 1.0;
+    depths[pieces++] = tb;
+    double u0 = 0.0;
+    for (int p = 0; p < pieces; ++p)
+    {
+      const double u1 = breaks[p];
+      const double bound = ChordBound(c, u0, u1);
+      int parts = 1;
+      if (bound * sensitivity > error)
+      {
+        const double needed = std::ceil(std::sqrt(bound * sensitivity / error));
+        parts = needed < kMaxSubdivision ? static_cast<int>(needed) : kMaxSubdivision;
+      }
+      double uPrev = u0;
+      for (int k = 1; k <= parts; ++k)
+      {
+        const bool last = k == parts;
+        const double u = last ? u1 : u0 + (u1 - u0) * (static_cast<double>(k) / parts);
+        const double t = last ? depths[p] : ta + u * len;
+        this->Piece(t, c.c0 + q(u), 0, false, ChordBound(c, uPrev, u), sensitivity);
+        uPrev = u;
+      }
+      u0 = u1;
     }
   }
 
@@ -639,14 +683,19 @@ private:
   /// departs from its chord by at most `deviation`, and the transfer
   /// function's sensitivity over its values (a range that holds vP) is at
   /// most `sensitivity`.
-  void Piece(double tQ, double vQ, int dir, bool forced, double deviation, double sensitivity)
+  APV_ALWAYS_INLINE void Piece(
+    double tQ, double vQ, int dir, bool forced, double deviation, double sensitivity)
   {
-    if (this->ErrorMode)
+    if constexpr (ErrorMode)
     {
+      (void)dir;
+      (void)forced;
       this->ErrorBoundedMerge(tQ, vQ, deviation, sensitivity);
     }
     else
     {
+      (void)deviation;
+      (void)sensitivity;
       this->PaperMerge(tQ, vQ, dir, forced);
     }
   }
@@ -685,27 +734,32 @@ private:
     this->PForced = forced;
   }
 
-  void ErrorBoundedMerge(double tQ, double vQ, double deviation, double sensitivity)
+  APV_ALWAYS_INLINE void ErrorBoundedMerge(
+    double tQ, double vQ, double deviation, double sensitivity)
   {
     // The value ranges of [S, P] and of [P, Q] both hold vP, so their union
     // is one interval and its sensitivity the larger of theirs (each bin it
     // touches is touched by one of them): no query here.
     const double mergedSensitivity = std::max(this->MergedSensitivity, sensitivity);
     bool merge = this->Merged == 0;
-    if (!merge && this->Merged < this->MaxMerged() && tQ - this->TS <= this->Tol.Depth)
+    const double tauQ = tQ - this->TS;
+    if (!merge && this->Merged < this->MaxMerged() && tauQ <= this->Tol.Depth)
     {
       // The field on [S, Q] departs from the chord S-Q by at most the
       // largest departure of the intermediate points (the polyline through
       // them) plus the largest departure of a piece from its own chord.
-      const double slope = (vQ - this->VS) / (tQ - this->TS);
+      // Both sides times tauQ, so that no division is needed: a point k at
+      // (tau_k, upsilon_k) from S departs by |upsilon_k tauQ - upsilonQ tau_k| / tauQ.
+      const double upsilonQ = vQ - this->VS;
       double points = 0.0;
       for (int k = 0; k < this->Merged; ++k)
       {
-        points = std::max(points,
-          std::fabs(this->Points[k].value - this->VS - slope * (this->Points[k].depth - this->TS)));
+        const double tau = this->Points[k].depth - this->TS;
+        const double upsilon = this->Points[k].value - this->VS;
+        points = std::max(points, std::fabs(upsilon * tauQ - upsilonQ * tau));
       }
-      const double bound = points + std::max(this->PieceDeviation, deviation);
-      merge = bound * mergedSensitivity <= this->Tol.Error;
+      const double bound = points + std::max(this->PieceDeviation, deviation) * tauQ;
+      merge = bound * mergedSensitivity <= this->Tol.Error * tauQ;
     }
     if (merge)
     {
@@ -738,7 +792,6 @@ private:
   }
 
   AdaptiveTolerances Tol;
-  bool ErrorMode;
   double TS = 0.0;
   double VS = 0.0;
   double TP = 0.0;
@@ -954,10 +1007,22 @@ void SampleAdaptive(const PatchView<T>& patch, const IndexRay& ray, double tMin,
   {
     return;
   }
-  AdaptiveBuilder b(out, tol);
-  b.Begin();
-  WalkCells(patch, WholeBox(patch), r, tEnter, tExit, b);
-  b.Finish(tExit);
+  auto sample = [&](auto& b)
+  {
+    b.Begin();
+    WalkCells(patch, WholeBox(patch), r, tEnter, tExit, b);
+    b.Finish(tExit);
+  };
+  if (tol.Criterion == MergeCriterion::ErrorBound && tol.TransferFunction)
+  {
+    AdaptiveBuilder<true> b(out, tol);
+    sample(b);
+  }
+  else
+  {
+    AdaptiveBuilder<false> b(out, tol);
+    sample(b);
+  }
 }
 
 template <typename T>
@@ -978,6 +1043,7 @@ void SampleUniform(const PatchView<T>& patch, const IndexRay& ray, double tMin, 
 }
 
 //------------------------------------------------------------------------------
+
 template <typename T>
 struct RaySampler<T>::Internals
 {
@@ -986,9 +1052,11 @@ struct RaySampler<T>::Internals
     : Volume(volume)
     , Patches(patches)
     , Settings(settings)
-    , Adaptive(out, settings.Tolerances)
+    , Paper(out, settings.Tolerances)
+    , Error(out, settings.Tolerances)
     , Uniform(out, settings.Step)
-    , ErrorMode(settings.Tolerances.Criterion == MergeCriterion::ErrorBound &&
+    , ErrorMode(settings.Sampling == SamplingMethod::Adaptive &&
+        settings.Tolerances.Criterion == MergeCriterion::ErrorBound &&
         settings.Tolerances.TransferFunction)
   {
   }
@@ -996,7 +1064,8 @@ struct RaySampler<T>::Internals
   PatchView<T> Volume;
   const PatchGrid& Patches;
   RaySettings Settings;
-  AdaptiveBuilder Adaptive;
+  AdaptiveBuilder<false> Paper;
+  AdaptiveBuilder<true> Error;
   UniformBuilder Uniform;
   bool ErrorMode;
   RayAxes Ray{};
@@ -1038,15 +1107,49 @@ template <typename T>
 void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double tEnter, double tExit)
 {
   Internals& s = *this->Impl;
-  const RayAxes& r = s.Ray;
   const PatchStatistics& stats = s.Patches.GetStatistics(index);
   ++s.Counters.Patches;
-  if (s.Settings.Sampling == SamplingMethod::Uniform)
+  if (!s.InRun)
   {
-    if (!s.InRun)
+    if (s.Settings.Sampling == SamplingMethod::Uniform)
     {
       s.Uniform.Begin(tEnter);
     }
+    else if (s.ErrorMode)
+    {
+      s.Error.Begin();
+    }
+    else
+    {
+      s.Paper.Begin();
+    }
+  }
+  s.InRun = true;
+  s.RunExit = tExit;
+  if (s.ErrorMode && !stats.NonFinite && tExit - tEnter <= s.Settings.Tolerances.Depth)
+  {
+    const double deviation = 2.0 * stats.LinearResidual;
+    const double sensitivity =
+      s.Settings.Tolerances.TransferFunction->Sensitivity(stats.Minimum, stats.Maximum);
+    if (deviation * sensitivity <= s.Settings.Tolerances.Error)
+    {
+      // A nearly linear patch: one piece, its cells not visited.
+      const RayAxes& r = s.Ray;
+      auto at = [&](double t)
+      {
+        const double p[3] = { r.Origin[0] + t * r.Direction[0], r.Origin[1] + t * r.Direction[1],
+          r.Origin[2] + t * r.Direction[2] };
+        return FieldAt(s.Volume, box, p);
+      };
+      s.Error.LinearPatch(tEnter, at(tEnter), tExit, at(tExit), deviation, sensitivity);
+      s.Error.Flush();
+      ++s.Counters.LinearPatches;
+      return;
+    }
+  }
+  const RayAxes& r = s.Ray;
+  if (s.Settings.Sampling == SamplingMethod::Uniform)
+  {
     s.Uniform.Piece(r, tEnter, tExit);
     if (stats.NonFinite)
     {
@@ -1060,34 +1163,22 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
   }
   else
   {
-    if (!s.InRun)
+    auto walk = [&](auto& builder)
     {
-      s.Adaptive.Begin();
-    }
-    const TransferFunctionTable* tf = s.Settings.Tolerances.TransferFunction;
-    const double deviation = 2.0 * stats.LinearResidual;
-    const double sensitivity =
-      s.ErrorMode && !stats.NonFinite ? tf->Sensitivity(stats.Minimum, stats.Maximum) : 0.0;
-    if (s.ErrorMode && !stats.NonFinite && tExit - tEnter <= s.Settings.Tolerances.Depth &&
-      deviation * sensitivity <= s.Settings.Tolerances.Error)
+      s.Counters.Cells += stats.NonFinite
+        ? WalkCells<true>(s.Volume, box, r, tEnter, tExit, builder)
+        : WalkCells<false>(s.Volume, box, r, tEnter, tExit, builder);
+      builder.Flush();
+    };
+    if (s.ErrorMode)
     {
-      auto at = [&](double t)
-      {
-        const double p[3] = { r.Origin[0] + t * r.Direction[0], r.Origin[1] + t * r.Direction[1],
-          r.Origin[2] + t * r.Direction[2] };
-        return FieldAt(s.Volume, box, p);
-      };
-      s.Adaptive.LinearPatch(tEnter, at(tEnter), tExit, at(tExit), deviation, sensitivity);
-      ++s.Counters.LinearPatches;
+      walk(s.Error);
     }
     else
     {
-      s.Counters.Cells += WalkCells(s.Volume, box, r, tEnter, tExit, s.Adaptive);
+      walk(s.Paper);
     }
-    s.Adaptive.Flush();
   }
-  s.InRun = true;
-  s.RunExit = tExit;
 }
 
 template <typename T>
@@ -1102,9 +1193,13 @@ void RaySampler<T>::EndRun()
   {
     s.Uniform.Finish();
   }
+  else if (s.ErrorMode)
+  {
+    s.Error.Finish(s.RunExit);
+  }
   else
   {
-    s.Adaptive.Finish(s.RunExit);
+    s.Paper.Finish(s.RunExit);
   }
   s.InRun = false;
 }

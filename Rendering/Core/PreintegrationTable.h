@@ -10,6 +10,7 @@
 #define apv_PreintegrationTable_h
 
 #include "DepthQuantizer.h"
+#include "FastMath.h"
 #include "TransferFunctionTable.h"
 
 #include <array>
@@ -17,6 +18,7 @@
 #include <cstddef>
 #include <cstring>
 #include <memory>
+#include <vector>
 
 namespace apv
 {
@@ -226,6 +228,11 @@ public:
   {
     double Length = -1.0;
     DepthQuantizer::Blend Blend{ 0, 0, 0.0 };
+    /// The two chroma slices of the blend, and their weights.
+    const float* Slice0 = nullptr;
+    const float* Slice1 = nullptr;
+    float W0 = 1.0f;
+    float W1 = 0.0f;
   };
 
   /**
@@ -250,18 +257,115 @@ public:
       cache.Blend =
         this->Settings.Quantizer.Interpolate(lengthWorld * this->InvNormalisationLength);
       cache.Length = lengthWorld;
+      cache.Slice0 = this->ChromaSlice(cache.Blend.Slice0);
+      cache.Slice1 = this->ChromaSlice(cache.Blend.Slice1);
+      cache.W1 = static_cast<float>(cache.Blend.Weight1);
+      cache.W0 = 1.0f - cache.W1;
     }
-    const DepthQuantizer::Blend& blend = cache.Blend;
-    const float w1 = static_cast<float>(blend.Weight1);
-    const float w0 = 1.0f - w1;
-    // Bilinear in (front index, back - front): a constant segment (xb == xf)
-    // then only uses diagonal entries and gets exactly the colour
-    // interpolated at xf, and the result is continuous in both endpoints.
-    int i0 = static_cast<int>(xf);
-    if (i0 > this->N - 2)
+    const Bilinear w = this->Weights(xf, xb);
+    // The two slices' blocks; the four channels are summed as one vector,
+    // in the same order as channel by channel, so the result is the same to
+    // the bit.
+    const float* slice0 = cache.Slice0;
+    const float* slice1 = cache.Slice1;
+    Float4 s0 = Scale(w.W[0], Float4Load(slice0 + w.Entry[0] * ChromaLine));
+    Float4 s1 = Scale(w.W[0], Float4Load(slice1 + w.Entry[0] * ChromaLine));
+    for (int k = 1; k < 4; ++k)
     {
-      i0 = this->N - 2;
+      s0 = Add(s0, Scale(w.W[k], Float4Load(slice0 + w.Entry[k] * ChromaLine)));
+      s1 = Add(s1, Scale(w.W[k], Float4Load(slice1 + w.Entry[k] * ChromaLine)));
     }
+    const Float4 blended = Add(Scale(cache.W0, s0), Scale(cache.W1, s1));
+    Float4Store(sum, blended);
+    return FromChroma(OpacityOf(lengthWorld * tauBar), sum);
+  }
+
+  /**
+   * The chroma of segments of length `lengthWorld`, blended once from its
+   * two depth slices (as LookupPrepared blends them per segment): n x n
+   * entries of (r, g, b, w), entry (i, j) at 4 (i n + j) floats. Uniform
+   * sampling composites almost every segment at one length; a blended
+   * slice (1 MiB at n = 256) stays in cache where the chroma table (4
+   * slices per line) would not. Improved mode with the fractional index
+   * only.
+   */
+  std::vector<float> BlendedSlice(double lengthWorld) const
+  {
+    DepthBlendCache cache;
+    cache.Length = lengthWorld;
+    cache.Blend = this->Settings.Quantizer.Interpolate(lengthWorld * this->InvNormalisationLength);
+    const float* slice0 = this->ChromaSlice(cache.Blend.Slice0);
+    const float* slice1 = this->ChromaSlice(cache.Blend.Slice1);
+    const float w1 = static_cast<float>(cache.Blend.Weight1);
+    const float w0 = 1.0f - w1;
+    std::vector<float> out(static_cast<std::size_t>(this->N) * this->N * 4);
+    for (std::size_t e = 0; e < static_cast<std::size_t>(this->N) * this->N; ++e)
+    {
+      for (int c = 0; c < 4; ++c)
+      {
+        out[4 * e + c] = w0 * slice0[e * ChromaLine + c] + w1 * slice1[e * ChromaLine + c];
+      }
+    }
+    return out;
+  }
+
+  /// LookupPrepared for a segment of the length `slice` was blended for
+  /// (BlendedSlice): the same opacity, exactly, and the chroma of the same
+  /// blend up to float rounding.
+  RGBA LookupBlended(const TransferFunctionTable::IndexPoint& front,
+    const TransferFunctionTable::IndexPoint& back, double lengthWorld, const float* slice) const
+  {
+    const double tauBar = this->TF.MeanExtinction(front, back);
+    if (!(tauBar > 0.0))
+    {
+      return { 0.0f, 0.0f, 0.0f, 0.0f };
+    }
+    const Bilinear w = this->Weights(front.X, back.X);
+    Float4 s = Scale(w.W[0], Float4Load(slice + w.Entry[0] * 4));
+    for (int k = 1; k < 4; ++k)
+    {
+      s = Add(s, Scale(w.W[k], Float4Load(slice + w.Entry[k] * 4)));
+    }
+    float sum[4];
+    Float4Store(sum, s);
+    return FromChroma(OpacityOf(lengthWorld * tauBar), sum);
+  }
+
+  /// What the compositor's segment loop needs of a table in the improved
+  /// mode with the fractional index: the chroma table's layout.
+  struct ChromaView
+  {
+    const float* Chroma;     ///< the chroma table
+    std::size_t BlockStride; ///< floats from one block of slices to the next
+    std::size_t EntryStride; ///< floats from one entry to the next in a block
+    int N;                   ///< entries per axis
+    double InvNormalisationLength;
+    const DepthQuantizer* Quantizer;
+  };
+  ChromaView GetChromaView() const
+  {
+    return { this->Chroma.get(), static_cast<std::size_t>(this->N) * this->N * ChromaLine,
+      ChromaLine, this->N, this->InvNormalisationLength, &this->Settings.Quantizer };
+  }
+  /// Slice r's entry (0, 0) in the chroma table.
+  const float* GetChromaSlice(int r) const { return this->ChromaSlice(r); }
+
+private:
+  // The four entries a fractional lookup blends and their weights:
+  // bilinear in (front index, back - front), so that a constant segment
+  // (xb == xf) only uses diagonal entries and gets exactly the colour
+  // interpolated at xf, and the result is continuous in both endpoints.
+  // Rows i0 and i0 + 1, back indices i + d and i + d + 1 (clamped). Entries
+  // of weight 0 add nothing; transparent ones carry weight 0 in the table.
+  struct Bilinear
+  {
+    std::size_t Entry[4]; // i n + j
+    float W[4];
+  };
+  Bilinear Weights(double xf, double xb) const
+  {
+    int i0 = static_cast<int>(xf);
+    i0 = i0 > this->N - 2 ? this->N - 2 : i0;
     // floor(delta) for |delta| <= n - 1 without the libm call: truncation,
     // one down for negative non-integers.
     const double delta = xb - xf;
@@ -271,34 +375,19 @@ public:
     const float fd = static_cast<float>(delta - d);
     const int last = this->N - 1;
     auto clampJ = [last](int j) { return j < 0 ? 0 : (j > last ? last : j); };
-    // Rows i0 and i0 + 1, back indices i + d and i + d + 1 (clamped). Entries
-    // of weight 0 add nothing; transparent ones carry weight 0 in the table.
-    const int j00 = clampJ(i0 + d);
-    const int j01 = clampJ(i0 + d + 1);
-    const int j10 = clampJ(i0 + d + 1);
-    const int j11 = clampJ(i0 + d + 2);
-    const float wa[2] = { 1.0f - fi, fi };
-    const float wb[2] = { 1.0f - fd, fd };
-    const float ww[4] = { wa[0] * wb[0], wa[0] * wb[1], wa[1] * wb[0], wa[1] * wb[1] };
-    // Entry offsets within a chroma block, then the two slices' blocks. The
-    // four channels are summed as one vector, in the same order as channel
-    // by channel, so the result is the same to the bit.
     const std::size_t row0 = static_cast<std::size_t>(i0) * this->N;
     const std::size_t row1 = row0 + this->N;
-    const std::size_t offsets[4] = { (row0 + j00) * ChromaLine, (row0 + j01) * ChromaLine,
-      (row1 + j10) * ChromaLine, (row1 + j11) * ChromaLine };
-    const float* slice0 = this->ChromaSlice(blend.Slice0);
-    const float* slice1 = this->ChromaSlice(blend.Slice1);
-    Float4 s0 = Scale(ww[0], Float4Load(slice0 + offsets[0]));
-    Float4 s1 = Scale(ww[0], Float4Load(slice1 + offsets[0]));
-    for (int k = 1; k < 4; ++k)
-    {
-      s0 = Add(s0, Scale(ww[k], Float4Load(slice0 + offsets[k])));
-      s1 = Add(s1, Scale(ww[k], Float4Load(slice1 + offsets[k])));
-    }
-    const Float4 blended = Add(Scale(w0, s0), Scale(w1, s1));
-    Float4Store(sum, blended);
-    return FromChroma(OpacityOf(lengthWorld * tauBar), sum);
+    Bilinear b;
+    b.Entry[0] = row0 + clampJ(i0 + d);
+    b.Entry[1] = row0 + clampJ(i0 + d + 1);
+    b.Entry[2] = row1 + clampJ(i0 + d + 1);
+    b.Entry[3] = row1 + clampJ(i0 + d + 2);
+    const float wa0 = 1.0f - fi, wb0 = 1.0f - fd;
+    b.W[0] = wa0 * wb0;
+    b.W[1] = wa0 * fd;
+    b.W[2] = fi * wb0;
+    b.W[3] = fi * fd;
+    return b;
   }
 
 private:
@@ -307,7 +396,7 @@ private:
   // is cheaper than expm1; above, 1 - exp(-x) loses at most eps / x.
   static double OpacityOf(double x)
   {
-    return x < 1e-3 ? x * (1.0 - 0.5 * x * (1.0 - x * (1.0 / 3.0))) : 1.0 - std::exp(-x);
+    return x < 1e-3 ? x * (1.0 - 0.5 * x * (1.0 - x * (1.0 / 3.0))) : 1.0 - ExpNonPositive(-x);
   }
 
   // The premultiplied RGBA of opacity alpha and the chroma sum (weighted

@@ -9,6 +9,8 @@
 #ifndef apv_TransferFunctionTable_h
 #define apv_TransferFunctionTable_h
 
+#include "Inline.h"
+
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -183,7 +185,7 @@ public:
    * most Sensitivity * delta * l. O(1) (a sparse table of bin maxima). A
    * degenerate scalar range gives +inf (a step: any departure may cross it).
    */
-  double Sensitivity(double lo, double hi) const
+  APV_ALWAYS_INLINE double Sensitivity(double lo, double hi) const
   {
     if (this->SensitivityTable.empty())
     {
@@ -318,6 +320,24 @@ public:
       return this->Extinctions[i];
     }
     return (this->Prefix[j] - this->Prefix[i]) / static_cast<double>(j - i);
+  }
+
+  /// The arrays and constants of FractionalIndex, Split and IntegralTo, for
+  /// loops that inline them (the compositor's segment loop).
+  struct IndexView
+  {
+    const double* Extinctions; ///< tau_k, n entries
+    const double* Prefix;      ///< integral of tau from 0 to k, n entries
+    double HalfMin;
+    double IndexScale; ///< 0 for a degenerate range
+    double Min;
+    double Top;  ///< n - 1
+    int LastBin; ///< n - 2
+  };
+  IndexView GetIndexView() const
+  {
+    return { this->Extinctions.data(), this->Prefix.data(), this->HalfMin, this->IndexScale,
+      this->Min, this->Top, this->Size() - 2 };
   }
 
   /// Exact equality of the contents (what a preintegration table depends on).

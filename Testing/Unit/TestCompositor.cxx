@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Tests of the front-to-back compositor, preintegrated and post-classified.
 #include "Compositor.h"
+#include "FastMath.h"
 #include "PreintegrationReference.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -417,3 +420,29 @@ TEST(Compositor, RejectsUnusableInput)
 }
 
 } // namespace
+
+// The compositor's inline exponential against the library's, over the
+// whole range it is used on (optical depths 0 to beyond underflow).
+TEST(FastMath, ExpNonPositiveMatchesStdExp)
+{
+  double worst = 0.0;
+  for (int k = 0; k <= 200000; ++k)
+  {
+    const double x = -750.0 * std::pow(k / 200000.0, 3.0);
+    const double expected = std::exp(x);
+    const double got = apv::ExpNonPositive(x);
+    if (expected > 1e-300)
+    {
+      worst = std::max(worst, std::fabs(got - expected) / expected);
+    }
+    else
+    {
+      ASSERT_LE(got, 1e-300) << x;
+    }
+  }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_EQ(apv::ExpNonPositive(0.0), 1.0);
+  EXPECT_EQ(apv::ExpNonPositive(-std::numeric_limits<double>::infinity()), 0.0);
+  EXPECT_TRUE(std::isnan(apv::ExpNonPositive(std::numeric_limits<double>::quiet_NaN())));
+  std::cout << "largest relative error of ExpNonPositive: " << worst << "\n";
+}
