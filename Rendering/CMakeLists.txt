@@ -1,7 +1,8 @@
 # The VTK adapter: data and pipeline information in, the apv core does the
 # numerics. The core itself is built by Rendering/Core (apv_rendering_core).
 set(classes
-  vtkAdaptivePreintegratedVolumeMapper)
+  vtkAdaptivePreintegratedVolumeMapper
+  vtkPremultipliedImageDisplay)
 
 vtk_module_add_module(AdaptiveVolume::Rendering
   CLASSES ${classes}

@@ -15,7 +15,7 @@
 #include "vtkObjectFactory.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
-#include "vtkRayCastImageDisplayHelper.h"
+#include "vtkPremultipliedImageDisplay.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPThreadLocal.h"
@@ -83,7 +83,7 @@ bool Project(const Matrix4& m, double x, double y, double z, std::array<double, 
 //------------------------------------------------------------------------------
 struct vtkAdaptivePreintegratedVolumeMapper::Internals
 {
-  vtkSmartPointer<vtkRayCastImageDisplayHelper> Display;
+  vtkSmartPointer<vtkPremultipliedImageDisplay> Display;
 
   // Transfer functions as the core sees them, and what they were made from.
   apv::TransferFunctionTable TransferFunction;
@@ -109,7 +109,6 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   std::vector<float> RGBA;
   std::vector<float> Depth;
   std::vector<std::uint32_t> SampleCount;
-  std::vector<unsigned short> Display16;
   double DrawDepth = 1e-6; ///< depth in (0, 1] of the quad the image is drawn on
 };
 
@@ -647,7 +646,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
 }
 
 //------------------------------------------------------------------------------
-void vtkAdaptivePreintegratedVolumeMapper::DrawImage(vtkRenderer* ren, vtkVolume* vol)
+void vtkAdaptivePreintegratedVolumeMapper::DrawImage(vtkRenderer* ren, vtkVolume*)
 {
   Internals& impl = *this->Impl;
   if (impl.Width <= 0 || impl.Height <= 0)
@@ -656,28 +655,10 @@ void vtkAdaptivePreintegratedVolumeMapper::DrawImage(vtkRenderer* ren, vtkVolume
   }
   if (!impl.Display)
   {
-    impl.Display.TakeReference(vtkRayCastImageDisplayHelper::New());
-    if (!impl.Display)
-    {
-      vtkErrorMacro("No OpenGL implementation of vtkRayCastImageDisplayHelper is available: "
-                    "initialise the VTK::RenderingVolumeOpenGL2 module (vtk_module_autoinit)");
-      return;
-    }
-    impl.Display->SetPreMultipliedColors(1);
-    impl.Display->SetPixelScale(1.0f);
+    impl.Display = vtkSmartPointer<vtkPremultipliedImageDisplay>::New();
   }
-  // 16 bits per channel: 8 would band the faint premultiplied tails.
-  const std::size_t n = impl.RGBA.size();
-  impl.Display16.resize(n);
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    const float v = std::min(1.0f, std::max(0.0f, impl.RGBA[i]));
-    impl.Display16[i] = static_cast<unsigned short>(v * 65535.0f + 0.5f);
-  }
-  int size[2] = { impl.Width, impl.Height };
-  int origin[2] = { 0, 0 };
-  impl.Display->RenderTexture(
-    vol, ren, size, size, size, origin, static_cast<float>(impl.DrawDepth), impl.Display16.data());
+  // Texel for pixel: the float image as it is (the framebuffer clamps).
+  impl.Display->Draw(ren, impl.Width, impl.Height, impl.RGBA.data(), impl.DrawDepth);
 }
 
 //------------------------------------------------------------------------------

@@ -45,7 +45,12 @@ from fractions import Fraction
 # adds configurations or arguments, see load_configs().
 # ---------------------------------------------------------------------------
 UNIFORM_STEPS = ["2", "1", "1/2", "1/4", "1/8"]  # voxels: ours, uniform and post-classification
-TOLERANCE_RANGES = ["1/4", "1/16", None, "1/256"]  # adaptive sweep; None: the mapper's default (1/64 today)
+# Adaptive sampling, error-bounded merging (the default): ToleranceError per
+# voxel; None: the mapper's default (1e-3).
+TOLERANCE_ERRORS = ["3e-2", "1e-2", "3e-3", None, "3e-4", "1e-4"]
+# Adaptive sampling, the paper's merging: ToleranceRange (1/64 was the
+# default until the error bound replaced it).
+TOLERANCE_RANGES = ["1/16", "1/64", "1/256"]
 VTK_STEPS = ["2", "1", "1/2", "1/4"]  # voxels: fixed point and GPU
 DEPTH_SLICES = [16, 32, 64, 128]  # q, at uniform 1/2 voxel
 TABLE_SIZES = [128, 256, 512]  # n, at uniform 1/2 voxel
@@ -65,14 +70,19 @@ def decimal(fraction):
     return f"{float(Fraction(fraction)):.17g}"
 
 
-def adaptive(tolerance_range=None):
+def adaptive(tolerance_error=None):
     return ["--sampling", "adaptive"] + (
-        [] if tolerance_range is None else ["--tolerance-range", decimal(tolerance_range)])
+        [] if tolerance_error is None else ["--merging", "error", "--tolerance-error", tolerance_error])
+
+
+def adaptive_paper(tolerance_range):
+    return ["--sampling", "adaptive", "--merging", "paper", "--tolerance-range", decimal(tolerance_range)]
 
 
 CONFIGURATIONS = (
     [(f"uniform-{d}", "uniform", uniform(d)) for d in UNIFORM_STEPS]
-    + [("adaptive-default" if r is None else f"adaptive-range-{r}", "adaptive", adaptive(r)) for r in TOLERANCE_RANGES]
+    + [("adaptive-default" if e is None else f"adaptive-error-{e}", "adaptive", adaptive(e)) for e in TOLERANCE_ERRORS]
+    + [(f"adaptive-paper-range-{r}", "adaptive-paper", adaptive_paper(r)) for r in TOLERANCE_RANGES]
     + [("adaptive-default-paper-table", "paper-table", adaptive() + PAPER_TABLE),
        ("uniform-1/2-paper-table", "paper-table", uniform("1/2") + PAPER_TABLE)]
     + [(f"uniform-1/2-q{q}", "table-depth-slices", uniform("1/2") + ["--depth-slices", str(q)]) for q in DEPTH_SLICES]
@@ -90,7 +100,9 @@ QUICK_CONFIGURATIONS = ["uniform-2", "uniform-1/2", "uniform-1/4", "adaptive-def
 # Family: (legend, colour, marker, whether its points form a sweep joined by a line).
 FAMILIES = {
     "uniform": ("ours, uniform", "tab:blue", "o", True),
-    "adaptive": ("ours, adaptive (tolerance-range sweep)", "tab:orange", "^", True),
+    "adaptive": ("ours, adaptive, error-bounded (tolerance-error sweep)", "tab:orange", "^", True),
+    "adaptive-paper": ("ours, adaptive, paper merging (tolerance-range sweep)", "tab:olive", "<", True),
+    "today": ("landed main before this study (same scene, same run)", "tab:pink", "h", False),
     "post-classification": ("ours, post-classification", "tab:green", "v", True),
     "paper-table": ("ours, paper table (Eq. 5-7)", "tab:red", "X", False),
     "table-depth-slices": ("ours, table q sweep (uniform 1/2)", "tab:purple", "P", True),
@@ -98,7 +110,14 @@ FAMILIES = {
     "fixedpoint": ("vtkFixedPointVolumeRayCastMapper (8-bit)", "black", "s", True),
     "gpu": ("vtkGPUVolumeRayCastMapper, llvmpipe (8-bit)", "tab:gray", "*", True),
 }
-OUR_FAMILIES = [f for f in FAMILIES if f not in ("fixedpoint", "gpu")]
+OUR_FAMILIES = [f for f in FAMILIES if f not in ("fixedpoint", "gpu", "today")]
+
+# --today-build DIR: these configurations also run with DIR's renderer (the
+# code before this work), in the same interleaved rounds, so that "a third
+# of today's time" is a ratio measured side by side.
+TODAY_CONFIGURATIONS = [("today-uniform-1/2", "today", uniform("1/2")),
+                        ("today-uniform-1/4", "today", uniform("1/4")),
+                        ("today-adaptive-default", "today", ["--sampling", "adaptive"])]
 
 # The headline's families: (label, families pooled into one Pareto front).
 HEADLINE_FAMILIES = [("uniform", ["uniform"]), ("adaptive", ["adaptive"]),
@@ -212,9 +231,13 @@ def run(cmd, timeout=3600):
 
 
 class Tools:
-    def __init__(self, build):
+    def __init__(self, build, today_build=""):
         self.build = os.path.abspath(build)
         self.render = os.path.join(self.build, "bin", "apvRenderVolume")
+        self.today_render = os.path.join(os.path.abspath(today_build), "bin", "apvRenderVolume") \
+            if today_build else ""
+        if self.today_render and not os.access(self.today_render, os.X_OK):
+            raise SystemExit(f"--today-build: {self.today_render} is missing")
         self.reference = os.path.join(self.build, "bin", "apvReference")
         self.compare = os.path.join(self.build, "bin", "apvCompareImages")
         for tool in (self.render, self.reference, self.compare):
@@ -301,7 +324,8 @@ def run_configurations(tools, scene_path, configs, voxel, size, o, run_dir, log,
             if r["error"]:
                 continue
             prefix = os.path.join(run_dir, safe(name))
-            cmd = [tools.render, "--scene-file", scene_path, "--output", prefix, "--size", size,
+            renderer = tools.today_render if family == "today" else tools.render
+            cmd = [renderer, "--scene-file", scene_path, "--output", prefix, "--size", size,
                    "--threads", str(o.threads), "--repeat", str(o.repeat)] + resolve_args(args, voxel)
             try:
                 values = keys(run(cmd))
@@ -324,6 +348,7 @@ def run_configurations(tools, scene_path, configs, voxel, size, o, run_dir, log,
         r["seconds_max"] = times[-1] if times else float("nan")
         v = r.get("values", {})
         r["samples"] = int(number(v, "samples", 0))
+        r["cells"] = int(number(v, "cells-visited", 0))
         r["peak_mb"] = number(v, "peak-resident-mb")
         r["table_build_seconds"] = number(v, "table-build-seconds-first-frame")
         r["depth_slices"] = int(number(v, "depth-slices", 0))
@@ -468,22 +493,27 @@ def memory_budget(r, volume_bytes, pixels):
 
 
 def fit_constant(results):
-    """Least squares frame time = a + b samples over our configurations."""
+    """Least squares frame time = a + b samples + c cells over our
+    configurations (cells: the cells the samplers walked, from
+    apvRenderVolume's cells-visited); a is the part of a frame that depends
+    on neither."""
     import numpy as np
-    pts = [(r["samples"], r["seconds"]) for r in results
-           if r["mapper"] == "apv" and r["samples"] > 0 and finite(r["seconds"])]
-    if len(pts) < 3:
+    pts = [(r["samples"], r["cells"], r["seconds"]) for r in results
+           if r["mapper"] == "apv" and r["family"] != "today" and r["samples"] > 0
+           and finite(r["seconds"])]
+    if len(pts) < 4:
         return None
     x = np.array([p[0] for p in pts], float)
-    y = np.array([p[1] for p in pts], float)
-    A = np.vstack([np.ones_like(x), x]).T
-    (a, b), *_ = np.linalg.lstsq(A, y, rcond=None)
-    pred = A @ np.array([a, b])
+    c = np.array([p[1] for p in pts], float)
+    y = np.array([p[2] for p in pts], float)
+    A = np.vstack([np.ones_like(x), x, c]).T
+    (a, b, k), *_ = np.linalg.lstsq(A, y, rcond=None)
+    pred = A @ np.array([a, b, k])
     ss = float(np.sum((y - y.mean()) ** 2))
     r2 = 1 - float(np.sum((y - pred) ** 2)) / ss if ss > 0 else float("nan")
-    return {"a": float(a), "b": float(b), "r2": r2, "n": len(pts), "median_frame": float(np.median(y)),
-            "share": float(a / np.median(y)), "note": "apvRenderVolume prints no cells-visited: "
-            "fitted on samples only (frame time = a + b samples)"}
+    return {"a": float(a), "b": float(b), "c": float(k), "r2": r2, "n": len(pts),
+            "median_frame": float(np.median(y)), "share": float(a / np.median(y)),
+            "note": "frame time = a + b samples + c cells visited"}
 
 
 # ---------------------------------------------------------------------------
@@ -623,6 +653,23 @@ def scene_report(name, info, results, reference, head, fit, header, o, size):
                      f"{h['ours_over_fixedpoint']} | {describe_time(t['GPU'])} | {h['ours_over_gpu']} |")
     lines += [""]
 
+    # Against the code before this work, run side by side (--today-build).
+    today = [r for r in results if r["family"] == "today" and finite(r["psnr"])]
+    if today:
+        ours = pareto([(r["seconds"], r["psnr"]) for r in results if r["family"] in OUR_FAMILIES])
+        lines += ["## Against the landed code before this work", "",
+                  "The same scene, image and threads, in the same interleaved rounds, with the renderer "
+                  "built from the code before this work (`--today-build`). The last column is the time our "
+                  "fastest configuration needs for the same PSNR, as a fraction of the old one.", "",
+                  "| old configuration | PSNR (dB) | old time (s) | ours at that PSNR | ours / old |",
+                  "| --- | ---: | ---: | ---: | ---: |"]
+        for r in today:
+            t, kind = time_at(ours, r["psnr"])
+            ratio = "-" if t is None else f"{'≤ ' if kind == 'at most' else ''}{t / r['seconds']:.2f}"
+            lines.append(f"| {r['name']} | {fmt(r['psnr'])} | {r['seconds']:.3g} | "
+                         f"{describe_time((t, kind))} | {ratio} |")
+        lines += [""]
+
     # Alignment.
     checked = [r for r in results if r["best_shift"] is not None]
     bad = [r for r in checked if r["best_shift"].strip() not in ("0 0", "")]
@@ -671,7 +718,8 @@ def scene_report(name, info, results, reference, head, fit, header, o, size):
     lines += ["## Frame time against work", ""]
     if fit:
         lines += [f"Least squares over our {fit['n']} configurations: frame time = {fit['a']:.3g} s + "
-                  f"{fit['b'] * 1e9:.3g} ns x samples (R² {fit['r2']:.2f}); the constant term is "
+                  f"{fit['b'] * 1e9:.3g} ns x samples + {fit.get('c', 0.0) * 1e9:.3g} ns x cells visited "
+                  f"(R² {fit['r2']:.2f}); the constant term is "
                   f"{100 * fit['share']:.0f}% of the median frame ({fit['median_frame']:.3g} s). {fit['note']}.", ""]
     else:
         lines += ["Too few of our configurations for a fit.", ""]
@@ -905,6 +953,8 @@ def main():
     p.add_argument("--configs", default="", help="JSON file of extra configurations or arguments")
     p.add_argument("--only", default="", help="comma-separated configuration names or families to run")
     p.add_argument("--quick", action="store_true", help="the CI smoke run (see above)")
+    p.add_argument("--today-build", default="", help="a build of the code before this work: its "
+                   "renderer also runs TODAY_CONFIGURATIONS, interleaved with the others")
     p.add_argument("--scaling", action="store_true", help="only the scaling figures (OUT/scaling.md, .png)")
     o = p.parse_args()
 
@@ -919,8 +969,10 @@ def main():
     if o.quick:
         o.rounds, o.repeat = 1, 1
         o.size = o.size or "128x128"
-    tools = Tools(o.build)
+    tools = Tools(o.build, o.today_build)
     configs = list(CONFIGURATIONS)
+    if o.today_build:
+        configs += TODAY_CONFIGURATIONS
     if o.configs:
         configs = load_configs(o.configs, configs)
     if o.quick:
