@@ -382,21 +382,28 @@ public:
   AdaptiveBuilder(SampleList& out, const AdaptiveTolerances& tol)
     : RunBuilder(out)
     , Tol(tol)
+    , MaxMerge(std::min(tol.Number, kMaxMergedPoints))
   {
   }
 
   void Begin() { this->BeginRun(); }
+
+  /// The transfer function's sensitivity over the values of the patch being
+  /// walked (TransferFunctionTable::Sensitivity of its range): the field in
+  /// any of its cells lies in that range. Error criterion only.
+  void SetPatchSensitivity(double sensitivity) { this->PatchSensitivity = sensitivity; }
 
   APV_ALWAYS_INLINE void operator()(
     double ta, double tb, const CellValues& v, bool valid, const Point3& p0, const Point3& dp)
   {
     if (!valid)
     {
-      if (this->State == Valid)
-      {
-        this->FlushPending();
-      }
-      this->EnterGap(ta);
+      this->InvalidCell(ta);
+      return;
+    }
+    if constexpr (ErrorMode)
+    {
+      this->ErrorBoundedCell(ta, tb, v, p0, dp);
       return;
     }
 
@@ -419,12 +426,6 @@ public:
     this->StartRun(ta, c.c0);
     const double noise = kFlatNoise * (hi - lo);
     const double qEnd = (c.c3 + c.c2) + c.c1;
-
-    if constexpr (ErrorMode)
-    {
-      this->ErrorBoundedCell(c, ta, tb, lo, hi, noise);
-      return;
-    }
 
     // Monotonicity is decided on q(u) = s(u) - c0, which carries no offset,
     // so that its rounding stays relative to the cell's value range.
@@ -534,24 +535,58 @@ private:
     return 0.25 * w * w * ends;
   }
 
-  /// Error criterion: the cell's piece [ta, tb] as one piece if its bound
-  /// passes; otherwise cut at its extremal points (the monotone pieces stray
-  /// far less from their chords) and each piece into the fewest equal parts
-  /// whose bounds pass (a part's bound falls with the square of its length),
-  /// at most kMaxSubdivision. The values of the cell lie within its vertex
-  /// range [lo, hi]: one sensitivity for all its pieces.
-  APV_ALWAYS_INLINE void ErrorBoundedCell(
-    const Cubic& c, double ta, double tb, double lo, double hi, double noise)
+  /// A cell with a non-finite vertex: the stretch so far ends, a gap
+  /// starts (or goes on).
+  void InvalidCell(double ta)
   {
-    const double sensitivity = this->Tol.TransferFunction->Sensitivity(lo, hi);
-    const double error = this->Tol.Error;
-    const double whole = ChordBound(c, 0.0, 1.0);
-    auto q = [&c](double u) { return ((c.c3 * u + c.c2) * u + c.c1) * u; };
-    if (whole * sensitivity <= error)
+    if (this->State == Valid)
     {
-      this->Piece(tb, c.c0 + ((c.c3 + c.c2) + c.c1), 0, false, whole, sensitivity);
+      this->FlushPending();
+    }
+    this->EnterGap(ta);
+  }
+
+  /// Error criterion: the cell's piece [ta, tb] as one piece if its bound
+  /// passes (the common case, kept short: the cubic, its chord bound, the
+  /// merge); otherwise SplitCell. The field of every cell of the patch lies
+  /// in the patch's range, so the patch's sensitivity serves all of them
+  /// (measured on RM: no more samples for the same PSNR than a query per
+  /// cell, and none of its cost).
+  APV_ALWAYS_INLINE void ErrorBoundedCell(
+    double ta, double tb, const CellValues& v, const Point3& p0, const Point3& dp)
+  {
+    const Cubic c = RayCellCubicU(v, p0, dp);
+    if (this->State != Valid)
+    {
+      this->StartRun(ta, c.c0);
+    }
+    const double sensitivity = this->PatchSensitivity;
+    const double whole = ChordBound(c, 0.0, 1.0);
+    if (whole * sensitivity <= this->Tol.Error)
+    {
+      this->ErrorBoundedMerge(tb, c.c0 + ((c.c3 + c.c2) + c.c1), whole, sensitivity);
       return;
     }
+    this->SplitCell(c, ta, tb, v);
+  }
+
+  /// Error criterion, a cell whose bound does not pass as one piece: cut at
+  /// its extremal points (the monotone pieces stray far less from their
+  /// chords) and each piece into the fewest equal parts whose bounds pass
+  /// (a part's bound falls with the square of its length), at most
+  /// kMaxSubdivision.
+#if defined(__GNUC__) || defined(__clang__)
+  __attribute__((noinline))
+#endif
+  void
+  SplitCell(const Cubic& c, double ta, double tb, const CellValues& v)
+  {
+    const double sensitivity = this->PatchSensitivity;
+    const double error = this->Tol.Error;
+    double lo, hi;
+    VertexRange(v, lo, hi);
+    const double noise = kFlatNoise * (hi - lo);
+    auto q = [&c](double u) { return ((c.c3 * u + c.c2) * u + c.c1) * u; };
     const double len = tb - ta;
     double breaks[3];
     double depths[3];
@@ -592,7 +627,7 @@ private:
         const bool last = k == parts;
         const double u = last ? u1 : u0 + (u1 - u0) * (static_cast<double>(k) / parts);
         const double t = last ? depths[p] : ta + u * len;
-        this->Piece(t, c.c0 + q(u), 0, false, ChordBound(c, uPrev, u), sensitivity);
+        this->ErrorBoundedMerge(t, c.c0 + q(u), ChordBound(c, uPrev, u), sensitivity);
         uPrev = u;
       }
       u0 = u1;
@@ -741,29 +776,28 @@ private:
     // is one interval and its sensitivity the larger of theirs (each bin it
     // touches is touched by one of them): no query here.
     const double mergedSensitivity = std::max(this->MergedSensitivity, sensitivity);
-    bool merge = this->Merged == 0;
     const double tauQ = tQ - this->TS;
-    if (!merge && this->Merged < this->MaxMerged() && tauQ <= this->Tol.Depth)
+    const double upsilonQ = vQ - this->VS;
+    bool merge = this->Merged == 0;
+    if (!merge && this->Merged < this->MaxMerge && tauQ <= this->Tol.Depth)
     {
       // The field on [S, Q] departs from the chord S-Q by at most the
       // largest departure of the intermediate points (the polyline through
       // them) plus the largest departure of a piece from its own chord.
-      // Both sides times tauQ, so that no division is needed: a point k at
-      // (tau_k, upsilon_k) from S departs by |upsilon_k tauQ - upsilonQ tau_k| / tauQ.
-      const double upsilonQ = vQ - this->VS;
+      // Both sides times tauQ, so that no division is needed: a point at
+      // (tau, upsilon) from S departs by |upsilon tauQ - upsilonQ tau| / tauQ.
       double points = 0.0;
       for (int k = 0; k < this->Merged; ++k)
       {
-        const double tau = this->Points[k].depth - this->TS;
-        const double upsilon = this->Points[k].value - this->VS;
-        points = std::max(points, std::fabs(upsilon * tauQ - upsilonQ * tau));
+        points = std::max(points, std::fabs(this->Upsilon[k] * tauQ - upsilonQ * this->Tau[k]));
       }
       const double bound = points + std::max(this->PieceDeviation, deviation) * tauQ;
       merge = bound * mergedSensitivity <= this->Tol.Error * tauQ;
     }
     if (merge)
     {
-      this->Points[this->Merged] = Sample{ tQ, vQ };
+      this->Tau[this->Merged] = tauQ;
+      this->Upsilon[this->Merged] = upsilonQ;
       ++this->Merged;
       this->PieceDeviation = std::max(this->PieceDeviation, deviation);
       this->MergedSensitivity = mergedSensitivity;
@@ -774,7 +808,8 @@ private:
       this->W.Put(this->TP, this->VP);
       this->TS = this->TP;
       this->VS = this->VP;
-      this->Points[0] = Sample{ tQ, vQ };
+      this->Tau[0] = tQ - this->TP;
+      this->Upsilon[0] = vQ - this->VP;
       this->Merged = 1;
       this->PieceDeviation = deviation;
       this->MergedSensitivity = sensitivity;
@@ -782,8 +817,6 @@ private:
     this->TP = tQ;
     this->VP = vQ;
   }
-
-  int MaxMerged() const { return std::min(this->Tol.Number, kMaxMergedPoints); }
 
   void FlushPending()
   {
@@ -805,10 +838,14 @@ private:
   int Merged = 0;
   int Direction = 0;
   // Error criterion: the ends of the pieces merged into [S, P] (the last is
-  // P), and the largest departure of a piece from its own chord.
-  Sample Points[kMaxMergedPoints];
+  // P) relative to S, the largest departure of a piece from its own chord,
+  // and the largest sensitivity of the pieces.
+  double Tau[kMaxMergedPoints];
+  double Upsilon[kMaxMergedPoints];
   double PieceDeviation = 0.0;
   double MergedSensitivity = 0.0;
+  double PatchSensitivity = 0.0;
+  int MaxMerge = kMaxMergedPoints;
 };
 
 /// The smallest k (an integer-valued double) with k * step > t.
@@ -1015,7 +1052,11 @@ void SampleAdaptive(const PatchView<T>& patch, const IndexRay& ray, double tMin,
   };
   if (tol.Criterion == MergeCriterion::ErrorBound && tol.TransferFunction)
   {
+    // Without the patch's statistics, the sensitivity of every value the
+    // transfer function spans bounds that of the patch's.
     AdaptiveBuilder<true> b(out, tol);
+    const TransferFunctionTable& tf = *tol.TransferFunction;
+    b.SetPatchSensitivity(tf.Sensitivity(tf.GetScalarMin(), tf.GetScalarMax()));
     sample(b);
   }
   else
@@ -1126,6 +1167,13 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
   }
   s.InRun = true;
   s.RunExit = tExit;
+  if (s.ErrorMode)
+  {
+    // A patch with no finite value has the empty range: no sensitivity.
+    s.Error.SetPatchSensitivity(stats.Minimum <= stats.Maximum
+        ? s.Settings.Tolerances.TransferFunction->Sensitivity(stats.Minimum, stats.Maximum)
+        : 0.0);
+  }
   if (s.ErrorMode && !stats.NonFinite && tExit - tEnter <= s.Settings.Tolerances.Depth)
   {
     const double deviation = 2.0 * stats.LinearResidual;
