@@ -233,7 +233,7 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
       if (length != blendLength)
       {
         const DepthQuantizer::Blend b =
-          cv.Quantizer->Interpolate(length * cv.InvNormalisationLength);
+          cv.Quantizer->InterpolateFast(length * cv.InvNormalisationLength);
         slice0 = table.GetChromaSlice(b.Slice0);
         slice1 = table.GetChromaSlice(b.Slice1);
         w1 = static_cast<float>(b.Weight1);

@@ -9,6 +9,8 @@
 #ifndef apv_DepthQuantizer_h
 #define apv_DepthQuantizer_h
 
+#include "FastMath.h"
+
 #include <cmath>
 #include <vector>
 
@@ -109,7 +111,25 @@ public:
     int Slice1;
     double Weight1;
   };
-  Blend Interpolate(double depth) const
+  Blend Interpolate(double depth) const { return this->InterpolateWith(depth, std::log(depth)); }
+
+  /// Interpolate() with the inline logarithm (FastMath.h, 1e-12 absolute):
+  /// the weight differs by that times 1 / log(D_r / D_(r+1)).
+  Blend InterpolateFast(double depth) const
+  {
+    return this->InterpolateWith(depth, depth > 0.0 ? LogPositive(depth) : 0.0);
+  }
+
+  bool operator==(const DepthQuantizer& o) const
+  {
+    return this->Mode == o.Mode && this->Params == o.Params;
+  }
+  bool operator!=(const DepthQuantizer& o) const { return !(*this == o); }
+
+private:
+  // Interpolate() given log(depth) (read only when depth is inside the
+  // slices' range).
+  Blend InterpolateWith(double depth, double logDepth) const
   {
     const int last = this->Params.Q - 1;
     if (depth >= this->Depth[0])
@@ -120,7 +140,6 @@ public:
     {
       return { last, last, 0.0 };
     }
-    const double logDepth = std::log(depth);
     int r = this->SliceFromLog(depth, logDepth);
     // D_r is inside slice r, so D brackets with the neighbour on its side.
     if (depth > this->Depth[r])
@@ -130,13 +149,6 @@ public:
     return { r, r + 1, (this->LogDepth[r] - logDepth) * this->InvLogStep[r] };
   }
 
-  bool operator==(const DepthQuantizer& o) const
-  {
-    return this->Mode == o.Mode && this->Params == o.Params;
-  }
-  bool operator!=(const DepthQuantizer& o) const { return !(*this == o); }
-
-private:
   // Eq. 6 for D > 0: a guess from the logarithm, then the exact comparison
   // with the stored bounds fixes its rounding at boundaries (and a guess off
   // by a slice or two elsewhere).

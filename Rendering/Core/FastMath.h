@@ -1,17 +1,19 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /**
  * @file FastMath.h
- * @brief The exponential the compositor needs once per segment, without a
- * library call: exp(x) for x <= 0 to within 1e-12 relative (a degree-11
- * Taylor polynomial on [-ln 2 / 2, ln 2 / 2], scaled by a power of two).
- * Written with plain arithmetic so that it inlines into the segment loop
- * (glibc's exp is a call of about 50 instructions).
+ * @brief The exponential and the logarithm the compositor needs once per
+ * segment, without a library call: exp(x) for x <= 0 to within 1e-12
+ * relative (a degree-11 Taylor polynomial on [-ln 2 / 2, ln 2 / 2], scaled
+ * by a power of two), and log(x) for positive normal x to within 1e-12
+ * absolute. Written with plain arithmetic so that they inline into the
+ * segment loop (glibc's exp and log are calls of about 50 instructions).
  *
  * This header belongs to the VTK-free core: plain C++ only.
  */
 #ifndef apv_FastMath_h
 #define apv_FastMath_h
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -51,6 +53,42 @@ inline double ExpNonPositive(double x)
   double scale;
   std::memcpy(&scale, &bits, sizeof scale);
   return p * scale;
+}
+
+/// log(x) for x > 0, within 1e-12 absolute for normal x (TestCompositor
+/// checks it against std::log); std::log for zero, subnormal, infinite and
+/// NaN x. x = m 2^e with m in [sqrt(1/2), sqrt(2)); log m = 2 atanh(y),
+/// y = (m - 1) / (m + 1), |y| < 0.172, by its odd series to y^13.
+inline double LogPositive(double x)
+{
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const std::uint64_t exponentBits = (bits >> 52) & 0x7ff;
+  if (exponentBits == 0 || exponentBits == 0x7ff || (bits >> 63) != 0)
+  {
+    return std::log(x);
+  }
+  // m in [1, 2), then halved when above sqrt(2).
+  std::uint64_t mantissa = (bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL;
+  int e = static_cast<int>(exponentBits) - 1023;
+  double m;
+  std::memcpy(&m, &mantissa, sizeof m);
+  if (m > 1.4142135623730951)
+  {
+    m *= 0.5;
+    ++e;
+  }
+  const double y = (m - 1.0) / (m + 1.0);
+  const double y2 = y * y;
+  double p = 1.0 / 13.0;
+  p = p * y2 + 1.0 / 11.0;
+  p = p * y2 + 1.0 / 9.0;
+  p = p * y2 + 1.0 / 7.0;
+  p = p * y2 + 1.0 / 5.0;
+  p = p * y2 + 1.0 / 3.0;
+  p = p * y2 + 1.0;
+  constexpr double ln2 = 0.69314718055994530942;
+  return e * ln2 + 2.0 * y * p;
 }
 
 } // namespace apv

@@ -446,3 +446,24 @@ TEST(FastMath, ExpNonPositiveMatchesStdExp)
   EXPECT_TRUE(std::isnan(apv::ExpNonPositive(std::numeric_limits<double>::quiet_NaN())));
   std::cout << "largest relative error of ExpNonPositive: " << worst << "\n";
 }
+
+TEST(FastMath, LogPositiveMatchesStdLog)
+{
+  double worst = 0.0;
+  std::mt19937_64 random(5);
+  std::uniform_real_distribution<double> exponent(-300.0, 300.0);
+  for (int k = 0; k < 200000; ++k)
+  {
+    const double x = std::pow(10.0, exponent(random));
+    worst = std::max(worst, std::fabs(apv::LogPositive(x) - std::log(x)));
+  }
+  for (double x : { 1.0, 2.0, 0.5, 1.4142135623730951, 1.4142135623730950, 1e-310, 5e-324 })
+  {
+    worst = std::max(worst, std::fabs(apv::LogPositive(x) - std::log(x)));
+  }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_EQ(apv::LogPositive(1.0), 0.0);
+  EXPECT_TRUE(std::isinf(apv::LogPositive(0.0)));
+  EXPECT_TRUE(std::isnan(apv::LogPositive(-1.0)));
+  std::cout << "largest absolute error of LogPositive: " << worst << "\n";
+}
