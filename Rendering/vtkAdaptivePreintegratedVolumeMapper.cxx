@@ -1,5 +1,6 @@
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
+#include "Defaults.h"
 #include "OpenEXRImageWriter.h"
 #include "PatchGrid.h"
 #include "PreintegrationTable.h"
@@ -117,19 +118,19 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   : SamplingMethod(ADAPTIVE_SAMPLING)
   , CompositingMethod(PREINTEGRATED_COMPOSITING)
   , SampleDistance(0.0)
-  , ToleranceDepth(4.0)
-  , ToleranceNumber(8)
-  , ToleranceRange(1.0 / 64.0)
+  , ToleranceDepth(apv::defaults::ToleranceDepthVoxels)
+  , ToleranceNumber(apv::defaults::ToleranceNumber)
+  , ToleranceRange(apv::defaults::ToleranceRangeFraction)
   , MergeCriterion(ERROR_BOUNDED_MERGING)
-  , ToleranceError(1e-3)
-  , TransferFunctionSize(256)
+  , ToleranceError(apv::defaults::ToleranceErrorPerVoxel)
+  , TransferFunctionSize(apv::defaults::TransferFunctionSize)
   , DepthSlices(0)
   , QuantizationMode(IMPROVED_QUANTIZATION)
   , PreintegrationMode(ACCURATE_PREINTEGRATION)
-  , FractionalLookup(true)
+  , FractionalLookup(apv::defaults::FractionalLookup)
   , MergeTransparentIntervals(true)
-  , PatchSize(8)
-  , EarlyTerminationOpacity(0.999)
+  , PatchSize(apv::defaults::PatchSize)
+  , EarlyTerminationOpacity(apv::defaults::TerminationOpacity)
   , NumberOfThreads(0)
   , LastNumberOfSamples(0)
   , LastNumberOfCellVisits(0)
@@ -152,7 +153,8 @@ int vtkAdaptivePreintegratedVolumeMapper::GetDepthSlicesInUse() const
   {
     return this->DepthSlices;
   }
-  return this->QuantizationMode == IMPROVED_QUANTIZATION ? 16 : 64;
+  return this->QuantizationMode == IMPROVED_QUANTIZATION ? apv::defaults::ImprovedDepthSlices
+                                                         : apv::defaults::PaperDepthSlices;
 }
 
 //------------------------------------------------------------------------------
@@ -529,7 +531,8 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   }
   settings.Sampling = this->SamplingMethod == ADAPTIVE_SAMPLING ? apv::SamplingMethod::Adaptive
                                                                 : apv::SamplingMethod::Uniform;
-  settings.Step = this->SampleDistance > 0.0 ? this->SampleDistance : 0.5 * minSpacing;
+  settings.Step = this->SampleDistance > 0.0 ? this->SampleDistance
+                                             : apv::defaults::SampleDistanceVoxels * minSpacing;
   settings.Tolerances.Depth = this->ToleranceDepth * minSpacing;
   settings.Tolerances.Number = this->ToleranceNumber;
   settings.Tolerances.Range = this->ToleranceRange *

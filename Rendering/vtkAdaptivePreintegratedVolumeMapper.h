@@ -8,7 +8,7 @@
  * patches (bricks of PatchSize^3 cells); each ray is sampled patch by patch
  * into packages of ordered sampling points; the packages of a ray are
  * composited front to back through a preintegration table whose depth axis
- * is quantised logarithmically. The numerics live in the VTK-free core
+ * is quantized logarithmically. The numerics live in the VTK-free core
  * (Rendering/Core, namespace apv); this class only adapts VTK's data, camera
  * and volume property to it and draws the result.
  *
@@ -161,7 +161,7 @@ public:
   ///@}
 
   ///@{
-  /// Depth quantisation (default IMPROVED_QUANTIZATION) and table integration
+  /// Depth quantization (default IMPROVED_QUANTIZATION) and table integration
   /// (default ACCURATE_PREINTEGRATION); the PAPER_ modes are the paper's
   /// formulas as written, kept for comparison.
   vtkSetClampMacro(QuantizationMode, int, PAPER_QUANTIZATION, IMPROVED_QUANTIZATION);
@@ -171,9 +171,9 @@ public:
   ///@}
 
   ///@{
-  /// In the improved quantisation, look the table up at the unquantised
+  /// In the improved quantization, look the table up at the unquantized
   /// scalars (bilinear in the front index and the index difference) rather
-  /// than at the nearest of the n entries (default on). Quantising the
+  /// than at the nearest of the n entries (default on). Quantizing the
   /// endpoints biases rays cut into many short segments; the fractional
   /// lookup reads 8 table entries instead of 2, which costs time.
   vtkSetMacro(FractionalLookup, bool);

@@ -9,6 +9,7 @@
 #ifndef apv_Compositor_h
 #define apv_Compositor_h
 
+#include "Defaults.h"
 #include "PreintegrationTable.h"
 #include "Sample.h"
 #include "TransferFunctionTable.h"
@@ -61,12 +62,12 @@ enum class CompositingMethod
 
 struct CompositorSettings
 {
-  /// Early ray termination once the accumulated opacity reaches this. The
-  /// default 0.99 leaves at most 1% of the light behind, under 3 levels of an
-  /// 8-bit channel; VTK's fixed-point ray caster stops at about 0.992
-  /// (remaining opacity below 255/32767). Any value above 1 (or infinity)
-  /// disables termination. Must be > 0.
-  double TerminationOpacity = 0.99;
+  /// Early ray termination once the accumulated opacity reaches this
+  /// (defaults::TerminationOpacity: at most 1/1000 of the light is left
+  /// behind; VTK's fixed-point ray caster stops at about 0.992, remaining
+  /// opacity below 255/32767). Any value above 1 (or infinity) disables
+  /// termination. Must be > 0.
+  double TerminationOpacity = defaults::TerminationOpacity;
   /// The length of most segments, when there is one (uniform sampling's
   /// step, world units), or 0. Segments of that length (to 1e-9 relative:
   /// k * step - (k - 1) * step rounds) are composited through one chroma

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /**
  * @file DepthQuantizer.h
- * @brief The paper's mixed logarithmic quantisation of segment depth
+ * @brief The paper's mixed logarithmic quantization of segment depth
  * (ALGORITHM.md section 3, Eq. 6 and Eq. 7), and an interpolating variant.
  *
  * This header belongs to the VTK-free core: plain C++ only.

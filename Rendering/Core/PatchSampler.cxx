@@ -362,15 +362,17 @@ protected:
 /// The adaptive sampler's per-cell work and the streaming merge of
 /// intervals along the ray.
 ///
-/// Merge state: S is the last emitted sample (the start of the merged
-/// interval being built), P its current end (pending: it is removed if the
-/// next interval can be merged), Merged the number of cell intervals merged
-/// into [S, P]. Paper criterion: Direction is their common monotonicity
-/// (0 while all are constant), and P is forced (never removed) when it is
-/// an extremal point. Error criterion: the intermediate points of [S, P]
-/// are kept (their deviation from the chord of a longer interval is part of
-/// its error bound), with the largest deviation bound of the pieces between
-/// them.
+/// Merge state: S = (StartDepth, StartValue) is the last emitted sample
+/// (the start of the merged interval being built), P = (PendingDepth,
+/// PendingValue) its current end (pending: it is removed if the next
+/// interval can be merged), Merged the number of cell intervals merged into
+/// [S, P]. Paper criterion: Direction is their common monotonicity (0 while
+/// all are constant), and P is forced (PendingForced, never removed) when
+/// it is an extremal point. Error criterion: the intermediate points of
+/// [S, P] are kept (their deviation from the chord of a longer interval is
+/// part of its error bound), with the largest deviation bound of the pieces
+/// between them.
+///
 /// ErrorBound: the error criterion (compiled apart, so that neither
 /// criterion's per-cell code branches on the other).
 template <bool ErrorBound>
@@ -425,11 +427,10 @@ public:
     const Cubic c = RayCellCubicU(v, p0, dp);
     this->StartRun(ta, c.c0);
     const double noise = kFlatNoise * (hi - lo);
-    const double qEnd = (c.c3 + c.c2) + c.c1;
+    const double qEnd = c.Change(1.0);
 
-    // Monotonicity is decided on q(u) = s(u) - c0, which carries no offset,
+    // Monotonicity is decided on Change(u) = s(u) - c0, which carries no offset,
     // so that its rounding stays relative to the cell's value range.
-    auto q = [&c](double u) { return ((c.c3 * u + c.c2) * u + c.c1) * u; };
     const double a1 = std::fabs(c.c1);
     const double a2 = std::fabs(c.c2);
     const double a3 = std::fabs(c.c3);
@@ -451,7 +452,7 @@ public:
         // piece is below the depth resolution: its amplitude is rounding.
         if (t > tPrev && t < tb)
         {
-          const double qk = q(roots[k]);
+          const double qk = c.Change(roots[k]);
           const int dir = Monotonicity(qk - qPrev, noise);
           this->MonotonePiece(c, ta, len, uPrev, qPrev, roots[k], qk, t, dir, true);
           tPrev = t;
@@ -501,8 +502,8 @@ private:
   {
     if (this->ResumeAt(ta, value))
     {
-      this->TS = ta;
-      this->VS = value;
+      this->StartDepth = ta;
+      this->StartValue = value;
       this->Lo = value;
       this->Hi = value;
       this->Mixed = false;
@@ -524,7 +525,7 @@ private:
   }
 
   /// How far the cubic strays from its chord over [a, b] (cell parameter):
-  /// e(u) = q(u) - chord(u) = (u - a)(u - b)(c3 (u + a + b) + c2), so
+  /// e(u) = Change(u) - chord(u) = (u - a)(u - b)(c3 (u + a + b) + c2), so
   /// |e| <= (b - a)^2 / 4 * max |c3 (u + a + b) + c2| over [a, b], a linear
   /// function: its larger end.
   static double ChordBound(const Cubic& c, double a, double b)
@@ -564,7 +565,7 @@ private:
     const double whole = ChordBound(c, 0.0, 1.0);
     if (whole * sensitivity <= this->Tol.Error)
     {
-      this->ErrorBoundedMerge(tb, c.c0 + ((c.c3 + c.c2) + c.c1), whole, sensitivity);
+      this->ErrorBoundedMerge(tb, c.c0 + c.Change(1.0), whole, sensitivity);
       return;
     }
     this->SplitCell(c, ta, tb, v);
@@ -586,7 +587,6 @@ private:
     double lo, hi;
     VertexRange(v, lo, hi);
     const double noise = kFlatNoise * (hi - lo);
-    auto q = [&c](double u) { return ((c.c3 * u + c.c2) * u + c.c1) * u; };
     const double len = tb - ta;
     double breaks[3];
     double depths[3];
@@ -627,7 +627,7 @@ private:
         const bool last = k == parts;
         const double u = last ? u1 : u0 + (u1 - u0) * (static_cast<double>(k) / parts);
         const double t = last ? depths[p] : ta + u * len;
-        this->ErrorBoundedMerge(t, c.c0 + q(u), ChordBound(c, uPrev, u), sensitivity);
+        this->ErrorBoundedMerge(t, c.c0 + c.Change(u), ChordBound(c, uPrev, u), sensitivity);
         uPrev = u;
       }
       u0 = u1;
@@ -675,7 +675,7 @@ private:
       double u = a + (b - a) * (static_cast<double>(1) / (m - k + 1));
       for (int it = 0; it < 40; ++it)
       {
-        const double f = ((c.c3 * u + c.c2) * u + c.c1) * u - target;
+        const double f = c.Change(u) - target;
         if ((f < 0.0) == (delta > 0.0))
         {
           a = u;
@@ -705,7 +705,7 @@ private:
       {
         continue; // below the depth resolution
       }
-      const double qu = ((c.c3 * u + c.c2) * u + c.c1) * u;
+      const double qu = c.Change(u);
       this->Piece(t, c.c0 + qu, dir, false, 0.0, 0.0);
       tLast = t;
       lo = u;
@@ -740,11 +740,11 @@ private:
   {
     const bool compatible =
       (!this->Mixed) & ((this->Direction == 0) | (dir == 0) | (this->Direction == dir));
-    const bool deep = tQ - this->TS <= this->Tol.Depth;
-    const bool fits =
-      (this->Merged < this->Tol.Number) & deep & (std::fabs(vQ - this->VS) <= this->Tol.Range);
+    const bool deep = tQ - this->StartDepth <= this->Tol.Depth;
+    const bool fits = (this->Merged < this->Tol.Number) & deep &
+      (std::fabs(vQ - this->StartValue) <= this->Tol.Range);
     // Merged == 0: [S, P] is empty (a stretch just started), nothing to emit.
-    bool emit = (this->Merged > 0) & (this->PForced | !compatible | !fits);
+    bool emit = (this->Merged > 0) & (this->PendingForced | !compatible | !fits);
     const double lo = std::min(this->Lo, vQ);
     const double hi = std::max(this->Hi, vQ);
     bool mixed = this->Mixed;
@@ -754,19 +754,19 @@ private:
       // [S, Q] is transparent throughout: merge whatever the other rules
       // say; it may now be non-monotone (through P, an extremum).
       emit = false;
-      mixed = mixed | this->PForced | !compatible;
+      mixed = mixed | this->PendingForced | !compatible;
     }
-    this->W.Put(this->TP, this->VP, emit);
-    this->TS = emit ? this->TP : this->TS;
-    this->VS = emit ? this->VP : this->VS;
-    this->Lo = emit ? std::min(this->VP, vQ) : lo;
-    this->Hi = emit ? std::max(this->VP, vQ) : hi;
+    this->W.Put(this->PendingDepth, this->PendingValue, emit);
+    this->StartDepth = emit ? this->PendingDepth : this->StartDepth;
+    this->StartValue = emit ? this->PendingValue : this->StartValue;
+    this->Lo = emit ? std::min(this->PendingValue, vQ) : lo;
+    this->Hi = emit ? std::max(this->PendingValue, vQ) : hi;
     this->Mixed = (!emit) & mixed;
     this->Merged = emit ? 1 : this->Merged + 1;
     this->Direction = (emit | (this->Direction == 0)) ? dir : this->Direction;
-    this->TP = tQ;
-    this->VP = vQ;
-    this->PForced = forced;
+    this->PendingDepth = tQ;
+    this->PendingValue = vQ;
+    this->PendingForced = forced;
   }
 
   APV_ALWAYS_INLINE void ErrorBoundedMerge(
@@ -776,8 +776,8 @@ private:
     // is one interval and its sensitivity the larger of theirs (each bin it
     // touches is touched by one of them): no query here.
     const double mergedSensitivity = std::max(this->MergedSensitivity, sensitivity);
-    const double tauQ = tQ - this->TS;
-    const double upsilonQ = vQ - this->VS;
+    const double tauQ = tQ - this->StartDepth;
+    const double upsilonQ = vQ - this->StartValue;
     bool merge = this->Merged == 0;
     if (!merge && this->Merged < this->MaxMerge && tauQ <= this->Tol.Depth)
     {
@@ -805,36 +805,36 @@ private:
     else
     {
       // Keep P: it starts the next interval, whose first piece is [P, Q].
-      this->W.Put(this->TP, this->VP);
-      this->TS = this->TP;
-      this->VS = this->VP;
-      this->Tau[0] = tQ - this->TP;
-      this->Upsilon[0] = vQ - this->VP;
+      this->W.Put(this->PendingDepth, this->PendingValue);
+      this->StartDepth = this->PendingDepth;
+      this->StartValue = this->PendingValue;
+      this->Tau[0] = tQ - this->PendingDepth;
+      this->Upsilon[0] = vQ - this->PendingValue;
       this->Merged = 1;
       this->PieceDeviation = deviation;
       this->MergedSensitivity = sensitivity;
     }
-    this->TP = tQ;
-    this->VP = vQ;
+    this->PendingDepth = tQ;
+    this->PendingValue = vQ;
   }
 
   void FlushPending()
   {
-    this->W.Put(this->TP, this->VP, this->Merged > 0);
+    this->W.Put(this->PendingDepth, this->PendingValue, this->Merged > 0);
     this->Merged = 0;
   }
 
   AdaptiveTolerances Tol;
-  double TS = 0.0;
-  double VS = 0.0;
-  double TP = 0.0;
-  double VP = 0.0;
+  double StartDepth = 0.0;
+  double StartValue = 0.0;
+  double PendingDepth = 0.0;
+  double PendingValue = 0.0;
   // The value range of [S, P], and whether it is not monotone (paper
   // criterion: merged through an extremum inside a transparent range).
   double Lo = 0.0;
   double Hi = 0.0;
   bool Mixed = false;
-  bool PForced = false;
+  bool PendingForced = false;
   int Merged = 0;
   int Direction = 0;
   // Error criterion: the ends of the pieces merged into [S, P] (the last is

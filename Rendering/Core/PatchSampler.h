@@ -39,6 +39,7 @@
 #ifndef apv_PatchSampler_h
 #define apv_PatchSampler_h
 
+#include "Defaults.h"
 #include "PatchGrid.h"
 #include "RayGeometry.h"
 #include "Sample.h"
@@ -130,13 +131,18 @@ enum class SamplingMethod
   Uniform   ///< every `step` along the ray (the paper's baseline)
 };
 
+/// What the ray caster samples with. The defaults are Defaults.h's for
+/// unit voxels and a unit scalar range (the mapper scales them).
 struct RaySettings
 {
   SamplingMethod Sampling = SamplingMethod::Adaptive;
   /// Uniform sampling distance, world units.
-  double Step = 1.0;
-  /// Adaptive merging tolerances (depth in world units, range in scalar units).
-  AdaptiveTolerances Tolerances{ 1.0, 8, 1.0 };
+  double Step = defaults::SampleDistanceVoxels;
+  /// Adaptive merging tolerances (depth in world units, range in scalar
+  /// units); the error criterion needs Tolerances.TransferFunction.
+  AdaptiveTolerances Tolerances{ defaults::ToleranceDepthVoxels, defaults::ToleranceNumber,
+    defaults::ToleranceRangeFraction, nullptr, MergeCriterion::ErrorBound,
+    defaults::ToleranceErrorPerVoxel };
 };
 
 /// What a sampler did, summed over the rays it sampled.

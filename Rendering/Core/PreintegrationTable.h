@@ -9,6 +9,7 @@
 #ifndef apv_PreintegrationTable_h
 #define apv_PreintegrationTable_h
 
+#include "Defaults.h"
 #include "DepthQuantizer.h"
 #include "FastMath.h"
 #include "TransferFunctionTable.h"
@@ -55,9 +56,9 @@ struct PreintegrationSettings
   /// Improved mode only: look the table up at the fractional scalar index
   /// (bilinear in front index and index difference, so a constant segment
   /// gets exactly the interpolated colour) and take the opacity from the
-  /// exact mean extinction of the unquantised ramp. Off: the endpoints are
-  /// quantised to round(x).
-  bool FractionalIndex = false;
+  /// exact mean extinction of the unquantized ramp. Off: the endpoints are
+  /// quantized to round(x).
+  bool FractionalIndex = defaults::FractionalLookup;
   /// D = lengthWorld / NormalisationLength. The mapper passes the volume's
   /// bounding-box diagonal (so D <= 1 inside the volume); the paper uses the
   /// near/far planes, which change every camera move and would force a rebuild.
@@ -170,7 +171,7 @@ public:
    * The premultiplied RGBA of one segment: scalar `front` at its front,
    * `back` at its back, world length `lengthWorld` >= 0. The scalars must be
    * finite (the compositor skips segments that touch a gap). Paper mode:
-   * the entry of slice r(D) at the quantised indices. Improved mode: see
+   * the entry of slice r(D) at the quantized indices. Improved mode: see
    * DepthQuantizerMode::Improved and PreintegrationSettings::FractionalIndex.
    * Only valid on a built table.
    */
@@ -181,7 +182,7 @@ public:
     if (quantizer.GetMode() == DepthQuantizerMode::Paper)
     {
       return this->GetEntry(
-        quantizer.SliceIndex(depth), this->TF.QuantisedIndex(front), this->TF.QuantisedIndex(back));
+        quantizer.SliceIndex(depth), this->TF.QuantizedIndex(front), this->TF.QuantizedIndex(back));
     }
 
     // The opacity comes from the mean extinction alone; a segment without
@@ -190,8 +191,8 @@ public:
     float sum[4];
     if (!this->Settings.FractionalIndex)
     {
-      const int i = this->TF.QuantisedIndex(front);
-      const int j = this->TF.QuantisedIndex(back);
+      const int i = this->TF.QuantizedIndex(front);
+      const int j = this->TF.QuantizedIndex(back);
       const double tauBar = this->TF.MeanExtinction(i, j);
       if (!(tauBar > 0.0))
       {

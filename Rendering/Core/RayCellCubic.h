@@ -41,6 +41,10 @@ struct Cubic
 
   /// s(t), by Horner's rule.
   double Value(double t) const noexcept { return ((c3 * t + c2) * t + c1) * t + c0; }
+  /// s(t) - s(0) = c1 t + c2 t^2 + c3 t^3: free of the offset c0, so that
+  /// differences of values keep their rounding relative to the cell's
+  /// variation rather than to its magnitude (data such as 1000 +- 1e-3).
+  double Change(double t) const noexcept { return ((c3 * t + c2) * t + c1) * t; }
   /// s'(t) = c1 + 2 c2 t + 3 c3 t^2.
   double Slope(double t) const noexcept { return (3.0 * c3 * t + 2.0 * c2) * t + c1; }
 };

@@ -40,7 +40,7 @@ namespace apv
  *
  * A scalar s maps to the fractional index x = (s - min) / (max - min) (n - 1),
  * clamped to [0, n - 1] (VTK clamps scalars to the table's range too), and to
- * the quantised index round(x) (halves round up). A degenerate range
+ * the quantized index round(x) (halves round up). A degenerate range
  * (max == min) is accepted and acts as a step at min: s <= min maps to 0 and
  * s > min to n - 1. A NaN scalar maps to index 0; callers treat non-finite
  * scalars as gaps before they ask.
@@ -226,7 +226,7 @@ public:
   }
 
   /// round(x), halves up, in [0, n-1].
-  int QuantisedIndex(double s) const { return static_cast<int>(this->FractionalIndex(s) + 0.5); }
+  int QuantizedIndex(double s) const { return static_cast<int>(this->FractionalIndex(s) + 0.5); }
 
   /// Colour interpolated linearly at fractional index x (clamped).
   std::array<double, 3> ColorAt(double x) const

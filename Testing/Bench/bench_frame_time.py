@@ -111,7 +111,7 @@ def main():
             configs.append((f"apv-uniform-{s}", ["--sampling", "uniform", "--sample-distance", str(s * o.voxel)]))
         for r in (1 / 256, 1 / 16, 1 / 4):
             configs.append((f"apv-adaptive-range-{r:.4f}", ["--sampling", "adaptive", "--tolerance-range", str(r)]))
-        configs.append(("apv-adaptive-quantised-lookup", ["--sampling", "adaptive", "--fractional-lookup", "0"]))
+        configs.append(("apv-adaptive-quantized-lookup", ["--sampling", "adaptive", "--fractional-lookup", "0"]))
         configs.append(("apv-adaptive-paper-merging", ["--sampling", "adaptive", "--merge-transparent", "0"]))
         configs.append(("apv-adaptive-paper-table", ["--sampling", "adaptive", "--quantization", "paper",
                                                     "--preintegration", "paper"]))

@@ -90,15 +90,15 @@ struct Rig
   explicit Rig(const TransferFunctionTable& tf, double norm, CompositorSettings cs = Threshold(2))
     : TF(tf)
   {
-    this->Quantised.Build(this->TF, Improved(norm, false), 1);
+    this->Quantized.Build(this->TF, Improved(norm, false), 1);
     this->Fractional.Build(this->TF, Improved(norm, true), 1);
-    this->Compositors.emplace_back(this->Quantised, cs);
+    this->Compositors.emplace_back(this->Quantized, cs);
     this->Compositors.emplace_back(this->Fractional, cs);
     this->Compositors.emplace_back(this->TF, cs);
   }
   Rig(const Rig&) = delete; // the compositors point into it
   TransferFunctionTable TF;
-  PreintegrationTable Quantised, Fractional;
+  PreintegrationTable Quantized, Fractional;
   std::vector<Compositor> Compositors;
 };
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Tests of the depth quantisation (Eq. 6 and Eq. 7), of its improved mode,
+// Tests of the depth quantization (Eq. 6 and Eq. 7), of its improved mode,
 // and of what both do to a segment split into many pieces.
 #include "Compositor.h"
 #include "DepthQuantizer.h"
@@ -321,9 +321,9 @@ TEST(DepthQuantizerSplit, ConstantSegmentChangesOnlyByRounding)
 }
 
 // Not asserted beyond sanity: a linear ramp split into pieces, against the
-// quadrature of the unquantised ramp. The quantised lookup snaps every
+// quadrature of the unquantized ramp. The quantized lookup snaps every
 // piece's endpoints to entries, so its change measures endpoint
-// quantisation; the fractional lookup keeps them and isolates the rest.
+// quantization; the fractional lookup keeps them and isolates the rest.
 TEST(DepthQuantizerSplit, ReportRampSplit)
 {
   const apvtest::RawTF raw = apvtest::RandomTF(64, 5u, 1.0);

@@ -168,12 +168,12 @@ TEST(TransferFunctionTable, MapsScalarsToIndices)
   EXPECT_DOUBLE_EQ(tf.FractionalIndex(Inf), 4.0);
   EXPECT_DOUBLE_EQ(tf.FractionalIndex(-Inf), 0.0);
   EXPECT_DOUBLE_EQ(tf.FractionalIndex(NaN), 0.0);
-  EXPECT_EQ(tf.QuantisedIndex(0.25), 1);
-  EXPECT_EQ(tf.QuantisedIndex(0.5), 2); // halves up
-  EXPECT_EQ(tf.QuantisedIndex(0.49), 1);
-  EXPECT_EQ(tf.QuantisedIndex(100.0), 4);
-  EXPECT_EQ(tf.QuantisedIndex(-100.0), 0);
-  EXPECT_EQ(tf.QuantisedIndex(NaN), 0);
+  EXPECT_EQ(tf.QuantizedIndex(0.25), 1);
+  EXPECT_EQ(tf.QuantizedIndex(0.5), 2); // halves up
+  EXPECT_EQ(tf.QuantizedIndex(0.49), 1);
+  EXPECT_EQ(tf.QuantizedIndex(100.0), 4);
+  EXPECT_EQ(tf.QuantizedIndex(-100.0), 0);
+  EXPECT_EQ(tf.QuantizedIndex(NaN), 0);
 }
 
 TEST(TransferFunctionTable, DegenerateAndHugeRanges)
@@ -660,7 +660,7 @@ TEST(PreintegrationTable, RejectsBadSettings)
   EXPECT_FALSE(table.IsBuilt());
 }
 
-TEST(PreintegrationTable, PaperLookupIsTheQuantisedEntry)
+TEST(PreintegrationTable, PaperLookupIsTheQuantizedEntry)
 {
   const TransferFunctionTable tf = MakeTF(RandomTF(32, 51u, 1.0), -3.0, 5.0);
   PreintegrationTable table;
@@ -674,7 +674,7 @@ TEST(PreintegrationTable, PaperLookupIsTheQuantisedEntry)
     const double front = s(rng), back = s(rng), length = norm * std::pow(10.0, d(rng));
     const RGBA got = table.Lookup(front, back, length);
     const RGBA want = table.GetEntry(
-      dq.SliceIndex(length / norm), tf.QuantisedIndex(front), tf.QuantisedIndex(back));
+      dq.SliceIndex(length / norm), tf.QuantizedIndex(front), tf.QuantizedIndex(back));
     ASSERT_EQ(got, want);
   }
 }
@@ -712,8 +712,8 @@ TEST(PreintegrationTable, ImprovedLookupReproducesEntriesAtSliceDepths)
 
 // The fractional lookup gives a constant segment exactly the colour and
 // opacity interpolated at its value, and agrees with the quadrature of the
-// unquantised ramp much better than the quantised lookup.
-TEST(PreintegrationTable, FractionalLookupFollowsTheUnquantisedRamp)
+// unquantized ramp much better than the quantized lookup.
+TEST(PreintegrationTable, FractionalLookupFollowsTheUnquantizedRamp)
 {
   const RawTF raw = RandomTF(32, 71u, 1.0);
   const TransferFunctionTable tf = MakeTF(raw);
@@ -734,11 +734,11 @@ TEST(PreintegrationTable, FractionalLookupFollowsTheUnquantisedRamp)
       EXPECT_NEAR(got[ch], c[ch] * alpha, 1e-6);
     }
   }
-  PreintegrationTable quantised;
-  quantised.Build(tf, Settings(PreintegrationMode::Accurate, norm), 1);
+  PreintegrationTable quantized;
+  quantized.Build(tf, Settings(PreintegrationMode::Accurate, norm), 1);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  double maxErr = 0.0, maxErrQuantised = 0.0;
+  double maxErr = 0.0, maxErrQuantized = 0.0;
   for (int t = 0; t < 300; ++t)
   {
     const double front = u(rng);
@@ -747,19 +747,19 @@ TEST(PreintegrationTable, FractionalLookupFollowsTheUnquantisedRamp)
     const std::array<double, 4> ref =
       ReferenceRamp(raw, tf.FractionalIndex(front), tf.FractionalIndex(back), length);
     const RGBA got = table.Lookup(front, back, length);
-    const RGBA gotQuantised = quantised.Lookup(front, back, length);
+    const RGBA gotQuantized = quantized.Lookup(front, back, length);
     for (int c = 0; c < 4; ++c)
     {
       maxErr = std::max(maxErr, std::fabs(got[c] - ref[c]));
-      maxErrQuantised = std::max(maxErrQuantised, std::fabs(gotQuantised[c] - ref[c]));
+      maxErrQuantized = std::max(maxErrQuantized, std::fabs(gotQuantized[c] - ref[c]));
     }
   }
   RecordProperty("fractional_lookup_max_abs_error", std::to_string(maxErr));
-  RecordProperty("quantised_lookup_max_abs_error", std::to_string(maxErrQuantised));
+  RecordProperty("quantized_lookup_max_abs_error", std::to_string(maxErrQuantized));
   std::printf("[ lookup vs quadrature ] short random ramps, max abs error: fractional %.3g, "
-              "quantised %.3g\n",
-    maxErr, maxErrQuantised);
-  EXPECT_LT(maxErr, maxErrQuantised);
+              "quantized %.3g\n",
+    maxErr, maxErrQuantized);
+  EXPECT_LT(maxErr, maxErrQuantized);
 }
 
 } // namespace
