@@ -6,6 +6,7 @@ add_library(apv_rendering_core STATIC
   PatchSampler.cxx
   DepthQuantizer.cxx
   PreintegrationTable.cxx
+  PreintegrationKernel.cxx
   PreintegrationKernelBaseline.cxx
   Compositor.cxx
   RayCaster.cxx
@@ -37,7 +38,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
     set_target_properties(apv_kernel_x86_64_v3 PROPERTIES POSITION_INDEPENDENT_CODE ON)
     target_link_libraries(apv_kernel_x86_64_v3 PRIVATE apv_core_warnings)
     target_sources(apv_rendering_core PRIVATE $<TARGET_OBJECTS:apv_kernel_x86_64_v3>)
-    set_source_files_properties(PreintegrationTable.cxx PROPERTIES
+    set_source_files_properties(PreintegrationKernel.cxx PROPERTIES
       COMPILE_DEFINITIONS APV_HAVE_X86_64_V3_KERNEL)
   endif()
 endif()

@@ -18,6 +18,7 @@
 #ifndef apv_PreintegrationKernel_h
 #define apv_PreintegrationKernel_h
 
+#include "ChromaLayout.h"
 #include "PreintegrationTable.h"
 
 #include <atomic>
@@ -28,8 +29,9 @@ namespace apv
 namespace preintegration
 {
 
-/// Slices per block: one vector lane each, one line of the chroma table.
-constexpr int ChromaBlock = 4;
+/// Slices per block: one vector lane each, one line of the chroma table
+/// (ChromaLayout.h).
+constexpr int ChromaBlock = chroma::Block;
 /// Values of d = |j - i| per work item: small enough that two threads end
 /// within a few percent of each other, large enough that an item's setup
 /// does not count.
@@ -71,6 +73,24 @@ std::size_t ScratchBytes(int n);
 void BuildItems(const preintegration::KernelJob& job, std::atomic<int>& next, void* scratch);
 }
 #endif
+
+namespace preintegration
+{
+
+/// One copy of the kernel: its entry points and name.
+struct KernelEntry
+{
+  void (*BuildItems)(const KernelJob&, std::atomic<int>&, void*);
+  std::size_t (*ScratchBytes)(int);
+  const char* Name; ///< "x86-64-v3" or "baseline"
+};
+
+/// The widest copy this build has and this CPU runs, or the baseline when
+/// `widest` is false. The only place that asks the CPU what it supports
+/// (PreintegrationKernel.cxx).
+KernelEntry SelectKernel(bool widest);
+
+} // namespace preintegration
 
 } // namespace apv
 

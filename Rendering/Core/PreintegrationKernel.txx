@@ -15,6 +15,7 @@
 #error "define APV_PREINTEGRATION_WIDE (0 or 1) before including PreintegrationKernel.txx"
 #endif
 
+#include "Inline.h"
 #include "PreintegrationKernel.h"
 
 #include <algorithm>
@@ -129,29 +130,6 @@ const PhiTable& GetPhiTable()
   return table;
 }
 
-// K(x, kappa) and K(x, -kappa) for x / (2 sqrt|kappa|) > 16, from the
-// asymptotic series sum_m (-1)^m (2m)!/m! z^m / x with z = kappa / x^2,
-// |z| < 1/1024; seven terms leave less than 2e-14. invX = 1 / x.
-inline void KAsymptotic(double invX, double kappa, double& kPlus, double& kMinus)
-{
-  const double z = kappa * invX * invX;
-  const double z2 = z * z;
-  const double even = 1.0 + z2 * (12.0 + z2 * (1680.0 + z2 * 665280.0));
-  const double odd = z * (2.0 + z2 * (120.0 + z2 * 30240.0));
-  kPlus = invX * (even - odd);
-  kMinus = invX * (even + odd);
-}
-
-// K(x, kappa) and K(x, -kappa) from the Phi table, y = x / (2 s) <= 16.
-inline void KTable(
-  const PhiTable& phi, double y, double invS, bool positive, double& kPlus, double& kMinus)
-{
-  double erfcxTerm, dawsonTerm;
-  phi.Eval(y, erfcxTerm, dawsonTerm);
-  kPlus = (positive ? erfcxTerm : dawsonTerm) * invS;
-  kMinus = (positive ? dawsonTerm : erfcxTerm) * invS;
-}
-
 // Below this total optical depth M comes from its Taylor series instead,
 // since G - exp(-Y) cancels there:
 //   M = sum_p (-1)^(p-1)/p! (Y^p - J_p),  J_p = int_0^1 tau(u)^p du,
@@ -191,30 +169,6 @@ const SeriesCoefficients& GetSeriesCoefficients()
   return coefficients;
 }
 
-// M = sum_j x^j Q_j(kappa), Horner in both (short dependency chains).
-inline double SeriesMoment(const SeriesCoefficients& sc, double x, double kappa)
-{
-  double m = 0.0;
-  for (int j = SeriesOrder; j >= 0; --j)
-  {
-    double qj = 0.0;
-    for (int k = SeriesOrder - j; k >= 0; --k)
-    {
-      qj = qj * kappa + sc.Q[j][k];
-    }
-    m = m * x + qj;
-  }
-  return m;
-}
-
-struct BinOptics
-{
-  double Alpha;
-  double Transmittance;
-  double MomentForward;  // M travelling from k to k + 1
-  double MomentBackward; // M travelling from k + 1 to k
-};
-
 // What IntegrateBin needs of bin k that does not depend on the thickness l,
 // computed once per build. With them a bin costs one exp and no square root
 // or division: s = sqrt(l) sqrt|h|, y = x / (2 s) = sqrt(l) tau / (2 sqrt|h|).
@@ -250,182 +204,162 @@ BinConstants MakeBinConstants(double tau0, double tau1)
   return c;
 }
 
-// The thickness l and what IntegrateBin needs of it, once per (slice, d).
-struct Thickness
+// ---------------------------------------------------------------------------
+// The bin integral, written once for a lane type V: double (one thickness)
+// ... (always inlined into the kernel's own functions: a template
+// instantiated outside the target pragma's reach would otherwise be
+// compiled for the baseline, and return its vectors by a changed ABI)
+// or, in the x86-64-v3 copy, VD (the four thicknesses of a block of slices
+// in one vector of doubles). Branches become lane-wise selects, and a
+// branch no lane takes is skipped, so for double this is plain scalar code.
+// (With SSE2 alone the 32-byte vectors are split and shuffled through
+// memory, slower than four scalar calls: the baseline copy integrates lane
+// by lane.)
+// ---------------------------------------------------------------------------
+template <typename V>
+struct LaneOps;
+
+template <>
+struct LaneOps<double>
 {
-  Thickness() = default;
-  explicit Thickness(double l)
-    : L(l)
-    , InvL(1.0 / l)
-    , RootL(std::sqrt(l))
-    , InvRootL(1.0 / std::sqrt(l))
-  {
-  }
-  double L = 0.0, InvL = 0.0, RootL = 0.0, InvRootL = 0.0;
+  static constexpr int Count = 1;
+  static double Splat(double x) { return x; }
+  static double Get(double v, int) { return v; }
+  static void Set(double& v, int, double x) { v = x; }
+  static bool Any(bool m) { return m; }
+  static bool All(bool m) { return m; }
+  static double Select(bool m, double a, double b) { return m ? a : b; }
+  static double Gather(const double* const* rows, int c) { return rows[0][c]; }
 };
-
-inline BinOptics IntegrateBin(
-  const PhiTable& phi, const SeriesCoefficients& sc, const BinConstants& bin, const Thickness& th)
-{
-  BinOptics o;
-  const double total = th.L * bin.Mean;
-  const double kappa = th.L * bin.HalfDelta;
-  if (total < SeriesLimit)
-  {
-    if (total == 0.0)
-    {
-      // Transparent bin; common in real transfer functions.
-      return { 0.0, 1.0, 0.0, 0.0 };
-    }
-    // alpha = 1 - exp(-Y) by its own series (1 - exp(-Y) would lose the
-    // relative precision the improved mode's chroma needs); 8 terms leave
-    // 1e-20 at the limit.
-    constexpr double c[8] = { 1.0, -1.0 / 2, 1.0 / 6, -1.0 / 24, 1.0 / 120, -1.0 / 720, 1.0 / 5040,
-      -1.0 / 40320 };
-    double alpha = c[7];
-    for (int p = 6; p >= 0; --p)
-    {
-      alpha = alpha * total + c[p];
-    }
-    o.Alpha = alpha * total;
-    o.Transmittance = 1.0 - o.Alpha;
-    // Backward: a and b swap, kappa changes sign.
-    o.MomentForward = SeriesMoment(sc, th.L * bin.Tau0, kappa);
-    o.MomentBackward = SeriesMoment(sc, th.L * bin.Tau1, -kappa);
-    return o;
-  }
-
-  const double t = std::exp(-total);
-  o.Transmittance = t;
-  o.Alpha = 1.0 - t;
-  double kaPlus, kaMinus, kbPlus, kbMinus;
-  const double invS = th.InvRootL * bin.InvRootH;
-  const bool positive = kappa > 0.0;
-  const double ya = th.RootL * bin.Y0;
-  const double yb = th.RootL * bin.Y1;
-  if (ya > 16.0)
-  {
-    KAsymptotic(th.InvL * bin.InvTau0, kappa, kaPlus, kaMinus);
-  }
-  else
-  {
-    KTable(phi, ya, invS, positive, kaPlus, kaMinus);
-  }
-  if (yb > 16.0)
-  {
-    KAsymptotic(th.InvL * bin.InvTau1, kappa, kbPlus, kbMinus);
-  }
-  else
-  {
-    KTable(phi, yb, invS, positive, kbPlus, kbMinus);
-  }
-  // 0 <= M <= alpha; the clamp only removes rounding noise.
-  o.MomentForward = std::min(std::max((kaPlus - t * kbPlus) - t, 0.0), o.Alpha);
-  o.MomentBackward = std::min(std::max((kbMinus - t * kaMinus) - t, 0.0), o.Alpha);
-  return o;
-}
 
 #if APV_PREINTEGRATION_WIDE
-// ---------------------------------------------------------------------------
-// IntegrateBin for four thicknesses at once (the four slices of a block), in
-// vectors of doubles, with the same branches as lane-wise selects; a branch
-// no lane takes is skipped. The results equal IntegrateBin's to rounding.
-// Only built with APV_PREINTEGRATION_WIDE (AVX2 and FMA): with SSE2 alone the 32-byte vectors are
-// split and shuffled through memory, slower than four scalar calls.
-// ---------------------------------------------------------------------------
 using VD = double __attribute__((vector_size(32)));
+using VDMask = decltype(VD{} < VD{});
 
-inline VD SplatD(double x)
+template <>
+struct LaneOps<VD>
 {
-  return VD{ x, x, x, x };
-}
+  static constexpr int Count = 4;
+  static VD Splat(double x) { return VD{ x, x, x, x }; }
+  static double Get(const VD& v, int l) { return v[l]; }
+  static void Set(VD& v, int l, double x) { v[l] = x; }
+  static bool Any(const VDMask& m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+  static bool All(const VDMask& m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
+  static VD Select(const VDMask& m, const VD& a, const VD& b) { return m ? a : b; }
+  static VD Gather(const double* const* rows, int c)
+  {
+    return VD{ rows[0][c], rows[1][c], rows[2][c], rows[3][c] };
+  }
+};
+#endif
 
-template <typename Mask>
-inline bool AnyLane(const Mask& m)
+// The thickness l of each lane and what the integral needs of it, once per
+// (slice block, d).
+template <typename V>
+struct ThicknessOf
 {
-  return (m[0] | m[1] | m[2] | m[3]) != 0;
-}
-
-template <typename Mask>
-inline bool AllLanes(const Mask& m)
-{
-  return (m[0] & m[1] & m[2] & m[3]) != 0;
-}
-
-struct ThicknessLanes
-{
-  VD L, InvL, RootL, InvRootL;
+  V L, InvL, RootL, InvRootL;
 };
 
-struct BinOpticsLanes
+template <typename V>
+APV_ALWAYS_INLINE ThicknessOf<V> MakeThickness(const double* lengths)
 {
-  VD Alpha, Transmittance, MomentForward, MomentBackward;
+  using Ops = LaneOps<V>;
+  ThicknessOf<V> th{ Ops::Splat(0.0), Ops::Splat(0.0), Ops::Splat(0.0), Ops::Splat(0.0) };
+  for (int l = 0; l < Ops::Count; ++l)
+  {
+    const double root = std::sqrt(lengths[l]);
+    Ops::Set(th.L, l, lengths[l]);
+    Ops::Set(th.InvL, l, 1.0 / lengths[l]);
+    Ops::Set(th.RootL, l, root);
+    Ops::Set(th.InvRootL, l, 1.0 / root);
+  }
+  return th;
+}
+
+template <typename V>
+struct BinOpticsOf
+{
+  V Alpha;
+  V Transmittance;
+  V MomentForward;  // M travelling from k to k + 1
+  V MomentBackward; // M travelling from k + 1 to k
 };
 
-inline void SeriesMomentLanes(const SeriesCoefficients& sc, const VD& x, const VD& kappa, VD& m)
+// M = sum_j x^j Q_j(kappa), Horner in both (short dependency chains).
+template <typename V>
+APV_ALWAYS_INLINE V SeriesMoment(const SeriesCoefficients& sc, const V& x, const V& kappa)
 {
-  m = SplatD(0.0);
+  V m = LaneOps<V>::Splat(0.0);
   for (int j = SeriesOrder; j >= 0; --j)
   {
-    VD qj = SplatD(0.0);
+    V qj = LaneOps<V>::Splat(0.0);
     for (int k = SeriesOrder - j; k >= 0; --k)
     {
       qj = qj * kappa + sc.Q[j][k];
     }
     m = m * x + qj;
   }
+  return m;
 }
 
-// Phi+ and Phi- at y (lanes beyond 16 give the value at 16; unused there).
-inline void PhiLanes(const PhiTable& phi, const VD& y, VD& plus, VD& minus)
+// Phi+ and Phi- at y (lanes beyond 16 give the value at 16; unused there),
+// cubic Hermite between the table's nodes.
+template <typename V>
+APV_ALWAYS_INLINE void PhiEval(const PhiTable& phi, const V& y, V& plus, V& minus)
 {
-  VD t = y < 16.0 ? y * static_cast<double>(PhiPerUnit) : SplatD(16.0 * PhiPerUnit);
-  const double* node[4];
-  for (int l = 0; l < 4; ++l)
+  using Ops = LaneOps<V>;
+  V t = Ops::Select(y < 16.0, y * static_cast<double>(PhiPerUnit), Ops::Splat(16.0 * PhiPerUnit));
+  const double* node[Ops::Count];
+  for (int l = 0; l < Ops::Count; ++l)
   {
-    int k = static_cast<int>(t[l]);
+    int k = static_cast<int>(Ops::Get(t, l));
     k = k < PhiNodes - 2 ? k : PhiNodes - 2;
-    t[l] -= k;
+    Ops::Set(t, l, Ops::Get(t, l) - k);
     node[l] = phi.Node(k);
   }
-  VD v[8];
+  V v[8];
   for (int c = 0; c < 8; ++c)
   {
-    v[c] = VD{ node[0][c], node[1][c], node[2][c], node[3][c] };
+    v[c] = Ops::Gather(node, c);
   }
-  const VD t2 = t * t;
-  const VD t3 = t2 * t;
-  const VD h01 = 3.0 * t2 - 2.0 * t3;
-  const VD h00 = 1.0 - h01;
-  const VD h10 = t3 - 2.0 * t2 + t;
-  const VD h11 = t3 - t2;
+  const V t2 = t * t;
+  const V t3 = t2 * t;
+  const V h01 = 3.0 * t2 - 2.0 * t3;
+  const V h00 = 1.0 - h01;
+  const V h10 = t3 - 2.0 * t2 + t;
+  const V h11 = t3 - t2;
   plus = h00 * v[0] + h10 * v[1] + h01 * v[4] + h11 * v[5];
   minus = h00 * v[2] + h10 * v[3] + h01 * v[6] + h11 * v[7];
 }
 
-// K(x, kappa) and K(x, -kappa), from the table below y = 16 and from the
-// asymptotic series above, lane-wise.
-inline void KLanes(const PhiTable& phi, const VD& y, const VD& invX, const VD& invS,
-  const VD& kappa, VD& kPlus, VD& kMinus)
+// K(x, kappa) and K(x, -kappa): from the Phi table below y = x / (2 s) =
+// 16, and above from the asymptotic series sum_m (-1)^m (2m)!/m! z^m / x,
+// z = kappa / x^2, |z| < 1/1024, whose seven terms leave less than 2e-14.
+// invX = 1 / x, invS = 1 / s.
+template <typename V>
+APV_ALWAYS_INLINE void KValues(const PhiTable& phi, const V& y, const V& invX, const V& invS,
+  const V& kappa, V& kPlus, V& kMinus)
 {
+  using Ops = LaneOps<V>;
   const auto asymptotic = y > 16.0;
-  VD tablePlus = SplatD(0.0), tableMinus = SplatD(0.0);
-  if (!AllLanes(asymptotic))
+  V tablePlus = Ops::Splat(0.0), tableMinus = Ops::Splat(0.0);
+  if (!Ops::All(asymptotic))
   {
-    VD erfcxTerm, dawsonTerm;
-    PhiLanes(phi, y, erfcxTerm, dawsonTerm);
+    V erfcxTerm = Ops::Splat(0.0), dawsonTerm = Ops::Splat(0.0);
+    PhiEval(phi, y, erfcxTerm, dawsonTerm);
     const auto positive = kappa > 0.0;
-    tablePlus = (positive ? erfcxTerm : dawsonTerm) * invS;
-    tableMinus = (positive ? dawsonTerm : erfcxTerm) * invS;
+    tablePlus = Ops::Select(positive, erfcxTerm, dawsonTerm) * invS;
+    tableMinus = Ops::Select(positive, dawsonTerm, erfcxTerm) * invS;
   }
-  if (AnyLane(asymptotic))
+  if (Ops::Any(asymptotic))
   {
-    const VD z = kappa * invX * invX;
-    const VD z2 = z * z;
-    const VD even = 1.0 + z2 * (12.0 + z2 * (1680.0 + z2 * 665280.0));
-    const VD odd = z * (2.0 + z2 * (120.0 + z2 * 30240.0));
-    kPlus = asymptotic ? invX * (even - odd) : tablePlus;
-    kMinus = asymptotic ? invX * (even + odd) : tableMinus;
+    const V z = kappa * invX * invX;
+    const V z2 = z * z;
+    const V even = 1.0 + z2 * (12.0 + z2 * (1680.0 + z2 * 665280.0));
+    const V odd = z * (2.0 + z2 * (120.0 + z2 * 30240.0));
+    kPlus = Ops::Select(asymptotic, invX * (even - odd), tablePlus);
+    kMinus = Ops::Select(asymptotic, invX * (even + odd), tableMinus);
   }
   else
   {
@@ -434,61 +368,69 @@ inline void KLanes(const PhiTable& phi, const VD& y, const VD& invX, const VD& i
   }
 }
 
-inline VD Clamp(const VD& x, const VD& lo, const VD& hi)
+// One bin crossed in each lane's thickness, both directions. Not for a
+// transparent bin (Mean = 0): the caller skips those.
+template <typename V>
+APV_ALWAYS_INLINE BinOpticsOf<V> IntegrateBin(const PhiTable& phi, const SeriesCoefficients& sc,
+  const BinConstants& bin, const ThicknessOf<V>& th)
 {
-  const VD a = x > lo ? x : lo;
-  return a < hi ? a : hi;
-}
-
-// Not for a transparent bin (Mean = 0): the caller skips those.
-inline void IntegrateBinLanes(const PhiTable& phi, const SeriesCoefficients& sc,
-  const BinConstants& bin, const ThicknessLanes& th, BinOpticsLanes& o)
-{
-  const VD total = th.L * bin.Mean;
-  const VD kappa = th.L * bin.HalfDelta;
+  using Ops = LaneOps<V>;
+  BinOpticsOf<V> o;
+  const V total = th.L * bin.Mean;
+  const V kappa = th.L * bin.HalfDelta;
   const auto series = total < SeriesLimit;
-  VD seriesAlpha = SplatD(0.0), seriesForward = SplatD(0.0), seriesBackward = SplatD(0.0);
-  if (AnyLane(series))
+  V seriesAlpha = Ops::Splat(0.0), seriesForward = Ops::Splat(0.0),
+    seriesBackward = Ops::Splat(0.0);
+  if (Ops::Any(series))
   {
+    // alpha = 1 - exp(-Y) by its own series (1 - exp(-Y) would lose the
+    // relative precision the improved mode's chroma needs); 8 terms leave
+    // 1e-20 at the limit.
     constexpr double c[8] = { 1.0, -1.0 / 2, 1.0 / 6, -1.0 / 24, 1.0 / 120, -1.0 / 720, 1.0 / 5040,
       -1.0 / 40320 };
-    VD alpha = SplatD(c[7]);
+    V alpha = Ops::Splat(c[7]);
     for (int p = 6; p >= 0; --p)
     {
       alpha = alpha * total + c[p];
     }
     seriesAlpha = alpha * total;
-    SeriesMomentLanes(sc, th.L * bin.Tau0, kappa, seriesForward);
-    SeriesMomentLanes(sc, th.L * bin.Tau1, -kappa, seriesBackward);
-    if (AllLanes(series))
+    // Backward: a and b swap, kappa changes sign.
+    seriesForward = SeriesMoment<V>(sc, th.L * bin.Tau0, kappa);
+    seriesBackward = SeriesMoment<V>(sc, th.L * bin.Tau1, -kappa);
+    if (Ops::All(series))
     {
       o.Alpha = seriesAlpha;
       o.Transmittance = 1.0 - seriesAlpha;
       o.MomentForward = seriesForward;
       o.MomentBackward = seriesBackward;
-      return;
+      return o;
     }
   }
-  VD t;
-  for (int l = 0; l < 4; ++l)
+  V t = Ops::Splat(0.0);
+  for (int l = 0; l < Ops::Count; ++l)
   {
-    t[l] = std::exp(-total[l]);
+    Ops::Set(t, l, std::exp(-Ops::Get(total, l)));
   }
-  const VD alpha = 1.0 - t;
-  const VD invS = th.InvRootL * bin.InvRootH;
-  VD kaPlus, kaMinus, kbPlus, kbMinus;
-  KLanes(phi, th.RootL * bin.Y0, th.InvL * bin.InvTau0, invS, kappa, kaPlus, kaMinus);
-  KLanes(phi, th.RootL * bin.Y1, th.InvL * bin.InvTau1, invS, kappa, kbPlus, kbMinus);
+  const V alpha = 1.0 - t;
+  const V invS = th.InvRootL * bin.InvRootH;
+  V kaPlus = Ops::Splat(0.0), kaMinus = Ops::Splat(0.0), kbPlus = Ops::Splat(0.0),
+    kbMinus = Ops::Splat(0.0);
+  KValues<V>(phi, th.RootL * bin.Y0, th.InvL * bin.InvTau0, invS, kappa, kaPlus, kaMinus);
+  KValues<V>(phi, th.RootL * bin.Y1, th.InvL * bin.InvTau1, invS, kappa, kbPlus, kbMinus);
   // 0 <= M <= alpha; the clamp only removes rounding noise.
-  const VD zero = SplatD(0.0);
-  const VD forward = Clamp((kaPlus - t * kbPlus) - t, zero, alpha);
-  const VD backward = Clamp((kbMinus - t * kaMinus) - t, zero, alpha);
-  o.Alpha = series ? seriesAlpha : alpha;
-  o.Transmittance = series ? 1.0 - seriesAlpha : t;
-  o.MomentForward = series ? seriesForward : forward;
-  o.MomentBackward = series ? seriesBackward : backward;
+  const V zero = Ops::Splat(0.0);
+  const V forwardRaw = (kaPlus - t * kbPlus) - t;
+  const V backwardRaw = (kbMinus - t * kaMinus) - t;
+  const V forwardLow = Ops::Select(forwardRaw > 0.0, forwardRaw, zero);
+  const V backwardLow = Ops::Select(backwardRaw > 0.0, backwardRaw, zero);
+  const V forward = Ops::Select(forwardLow < alpha, forwardLow, alpha);
+  const V backward = Ops::Select(backwardLow < alpha, backwardLow, alpha);
+  o.Alpha = Ops::Select(series, seriesAlpha, alpha);
+  o.Transmittance = Ops::Select(series, 1.0 - seriesAlpha, t);
+  o.MomentForward = Ops::Select(series, seriesForward, forward);
+  o.MomentBackward = Ops::Select(series, seriesBackward, backward);
+  return o;
 }
-#endif
 
 // ---------------------------------------------------------------------------
 // Building. One work item is a block of up to four consecutive slices (one
@@ -667,8 +609,7 @@ inline void EmitEntry(
     const VF inv = visible ? Splat(1.0f) / (visible ? a : Splat(1.0f)) : Splat(0.0f);
     VF m[4] = { rgba[0] * inv, rgba[1] * inv, rgba[2] * inv, visible ? Splat(1.0f) : Splat(0.0f) };
     Transpose(m);
-    const std::size_t block = static_cast<std::size_t>(b.First / kChromaBlock);
-    float* line = ctx.Chroma + ((block * n) * n + entry) * kChromaBlock * 4;
+    float* line = ctx.Chroma + chroma::LineOffset(b.First, entry, n);
     for (int t = 0; t < kLanes; ++t)
     {
       StreamStore(line + 4 * t, m[t]);
@@ -712,8 +653,7 @@ void EmitDiagonal(const BuildContext& ctx, const SliceBlock& b)
         Splat(static_cast<float>(c[1])) * b.Valid, Splat(static_cast<float>(c[2])) * b.Valid,
         b.Valid };
       Transpose(m);
-      const std::size_t block = static_cast<std::size_t>(b.First / kChromaBlock);
-      float* line = ctx.Chroma + ((block * n) * n + entry) * kChromaBlock * 4;
+      float* line = ctx.Chroma + chroma::LineOffset(b.First, entry, n);
       for (int t = 0; t < kLanes; ++t)
       {
         StreamStore(line + 4 * t, m[t]);
@@ -762,21 +702,18 @@ int FillElements(const BuildContext& ctx, const SliceBlock& b, int d, ElementLan
     return n;
   }
 
-#if APV_PREINTEGRATION_WIDE
-  ThicknessLanes thickness;
+  double lengths[kLanes];
   for (int t = 0; t < kLanes; ++t)
   {
-    const double l = b.Length[t] / d;
-    thickness.L[t] = l;
-    thickness.InvL[t] = 1.0 / l;
-    thickness.RootL[t] = std::sqrt(l);
-    thickness.InvRootL[t] = 1.0 / thickness.RootL[t];
+    lengths[t] = b.Length[t] / d;
   }
+#if APV_PREINTEGRATION_WIDE
+  const ThicknessOf<VD> thickness = MakeThickness<VD>(lengths);
 #else
-  Thickness thickness[kLanes];
+  ThicknessOf<double> thickness[kLanes];
   for (int t = 0; t < kLanes; ++t)
   {
-    thickness[t] = Thickness(b.Length[t] / d);
+    thickness[t] = MakeThickness<double>(lengths + t);
   }
 #endif
   for (int k = 0; k + 1 < n; ++k)
@@ -797,8 +734,7 @@ int FillElements(const BuildContext& ctx, const SliceBlock& b, int d, ElementLan
       continue;
     }
 #if APV_PREINTEGRATION_WIDE
-    BinOpticsLanes o;
-    IntegrateBinLanes(*ctx.Phi, *ctx.Series, bin, thickness, o);
+    const BinOpticsOf<VD> o = IntegrateBin<VD>(*ctx.Phi, *ctx.Series, bin, thickness);
     const VF alpha = __builtin_convertvector(o.Alpha, VF);
     const VF transmittance = __builtin_convertvector(o.Transmittance, VF);
     const VF forward = __builtin_convertvector(o.MomentForward, VF);
@@ -807,7 +743,7 @@ int FillElements(const BuildContext& ctx, const SliceBlock& b, int d, ElementLan
     VF alpha, transmittance, forward, backward;
     for (int t = 0; t < kLanes; ++t)
     {
-      const BinOptics o = IntegrateBin(*ctx.Phi, *ctx.Series, bin, thickness[t]);
+      const BinOpticsOf<double> o = IntegrateBin<double>(*ctx.Phi, *ctx.Series, bin, thickness[t]);
       alpha[t] = static_cast<float>(o.Alpha);
       transmittance[t] = static_cast<float>(o.Transmittance);
       forward[t] = static_cast<float>(o.MomentForward);

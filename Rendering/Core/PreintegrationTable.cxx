@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "PreintegrationTable.h"
 
+#include "FastMath.h"
+#include "Float4.h"
 #include "PreintegrationKernel.h"
 
 #include <algorithm>
@@ -15,6 +17,186 @@
 namespace apv
 {
 
+namespace
+{
+
+// 1 - exp(-x) for an optical depth x >= 0. Below 1e-3 the series (relative
+// error x^3 / 24 < 5e-11, far below float) keeps thin segments exact and
+// is cheaper than expm1; above, 1 - exp(-x) loses at most eps / x.
+inline double OpacityOf(double x)
+{
+  return x < 1e-3 ? x * (1.0 - 0.5 * x * (1.0 - x * (1.0 / 3.0))) : 1.0 - ExpNonPositive(-x);
+}
+
+// The premultiplied RGBA of opacity alpha and the chroma sum (weighted
+// chroma, total weight in lane 3). No weight: no chroma (all the
+// interpolated entries are transparent).
+inline RGBA FromChroma(double alpha, const Float4& sum)
+{
+  if (!(sum[3] > 0.0f))
+  {
+    return { 0.0f, 0.0f, 0.0f, static_cast<float>(alpha) };
+  }
+  const double s = alpha / sum[3];
+  return { static_cast<float>(s * sum[0]), static_cast<float>(s * sum[1]),
+    static_cast<float>(s * sum[2]), static_cast<float>(alpha) };
+}
+
+// The four entries a fractional lookup blends and their weights: bilinear
+// in (front index, back - front), so that a constant segment (xb == xf)
+// only uses diagonal entries and gets exactly the colour interpolated at
+// xf, and the result is continuous in both endpoints. Rows i0 and i0 + 1,
+// back indices i + d and i + d + 1 (clamped). Entries of weight 0 add
+// nothing; transparent ones carry weight 0 in the table.
+struct Bilinear
+{
+  std::size_t Entry[4]; // i n + j
+  float W[4];
+};
+
+Bilinear Weights(int n, double xf, double xb)
+{
+  int i0 = static_cast<int>(xf);
+  i0 = i0 > n - 2 ? n - 2 : i0;
+  // floor(delta) for |delta| <= n - 1 without the libm call: truncation,
+  // one down for negative non-integers.
+  const double delta = xb - xf;
+  int d = static_cast<int>(delta);
+  d -= static_cast<double>(d) > delta ? 1 : 0;
+  const float fi = static_cast<float>(xf - i0);
+  const float fd = static_cast<float>(delta - d);
+  const int last = n - 1;
+  auto clampJ = [last](int j) { return j < 0 ? 0 : (j > last ? last : j); };
+  const std::size_t row0 = static_cast<std::size_t>(i0) * n;
+  const std::size_t row1 = row0 + n;
+  Bilinear b;
+  b.Entry[0] = row0 + clampJ(i0 + d);
+  b.Entry[1] = row0 + clampJ(i0 + d + 1);
+  b.Entry[2] = row1 + clampJ(i0 + d + 1);
+  b.Entry[3] = row1 + clampJ(i0 + d + 2);
+  const float wa0 = 1.0f - fi, wb0 = 1.0f - fd;
+  b.W[0] = wa0 * wb0;
+  b.W[1] = wa0 * fd;
+  b.W[2] = fi * wb0;
+  b.W[3] = fi * fd;
+  return b;
+}
+
+} // namespace
+
+//------------------------------------------------------------------------------
+RGBA PreintegrationTable::Lookup(double front, double back, double lengthWorld) const
+{
+  const DepthQuantizer& quantizer = this->Settings.Quantizer;
+  const double depth = lengthWorld * this->InvNormalisationLength;
+  if (quantizer.GetMode() == DepthQuantizerMode::Paper)
+  {
+    return this->GetEntry(
+      quantizer.SliceIndex(depth), this->TF.QuantizedIndex(front), this->TF.QuantizedIndex(back));
+  }
+  if (this->Settings.FractionalIndex)
+  {
+    DepthBlendCache cache;
+    return this->LookupPrepared(
+      this->TF.Prepare(front), this->TF.Prepare(back), lengthWorld, cache);
+  }
+  // The opacity comes from the mean extinction alone; a segment without any
+  // (air in a CT, often most segments of a visible patch) is done before
+  // the depth blend and the table reads, with the same result.
+  const int i = this->TF.QuantizedIndex(front);
+  const int j = this->TF.QuantizedIndex(back);
+  const double tauBar = this->TF.MeanExtinction(i, j);
+  if (!(tauBar > 0.0))
+  {
+    return { 0.0f, 0.0f, 0.0f, 0.0f };
+  }
+  const double alpha = OpacityOf(lengthWorld * tauBar);
+  if (i == j)
+  {
+    // The diagonal's chroma is the entry's colour exactly.
+    const std::array<double, 3>& c = this->TF.Color(i);
+    return { static_cast<float>(alpha * c[0]), static_cast<float>(alpha * c[1]),
+      static_cast<float>(alpha * c[2]), static_cast<float>(alpha) };
+  }
+  const DepthQuantizer::Blend blend = quantizer.Interpolate(depth);
+  const float w1 = static_cast<float>(blend.Weight1);
+  const float w0 = 1.0f - w1;
+  const std::size_t entry = (static_cast<std::size_t>(i) * this->N + j) * chroma::Line;
+  const Float4 sum = Splat4(w0) * Load4(this->ChromaSlice(blend.Slice0) + entry) +
+    Splat4(w1) * Load4(this->ChromaSlice(blend.Slice1) + entry);
+  return FromChroma(alpha, sum);
+}
+
+//------------------------------------------------------------------------------
+RGBA PreintegrationTable::LookupPrepared(const TransferFunctionTable::IndexPoint& front,
+  const TransferFunctionTable::IndexPoint& back, double lengthWorld, DepthBlendCache& cache) const
+{
+  const double tauBar = this->TF.MeanExtinction(front, back);
+  if (!(tauBar > 0.0))
+  {
+    return { 0.0f, 0.0f, 0.0f, 0.0f };
+  }
+  if (lengthWorld != cache.Length)
+  {
+    cache.Blend = this->Settings.Quantizer.Interpolate(lengthWorld * this->InvNormalisationLength);
+    cache.Length = lengthWorld;
+    cache.Slice0 = this->ChromaSlice(cache.Blend.Slice0);
+    cache.Slice1 = this->ChromaSlice(cache.Blend.Slice1);
+    cache.W1 = static_cast<float>(cache.Blend.Weight1);
+    cache.W0 = 1.0f - cache.W1;
+  }
+  const Bilinear w = Weights(this->N, front.X, back.X);
+  // The two slices' blocks; the four channels are summed as one vector, in
+  // the same order as channel by channel.
+  Float4 s0 = Splat4(w.W[0]) * Load4(cache.Slice0 + w.Entry[0] * chroma::Line);
+  Float4 s1 = Splat4(w.W[0]) * Load4(cache.Slice1 + w.Entry[0] * chroma::Line);
+  for (int k = 1; k < 4; ++k)
+  {
+    s0 = s0 + Splat4(w.W[k]) * Load4(cache.Slice0 + w.Entry[k] * chroma::Line);
+    s1 = s1 + Splat4(w.W[k]) * Load4(cache.Slice1 + w.Entry[k] * chroma::Line);
+  }
+  return FromChroma(OpacityOf(lengthWorld * tauBar), Splat4(cache.W0) * s0 + Splat4(cache.W1) * s1);
+}
+
+//------------------------------------------------------------------------------
+std::vector<float> PreintegrationTable::BlendedSlice(double lengthWorld) const
+{
+  const DepthQuantizer::Blend blend =
+    this->Settings.Quantizer.Interpolate(lengthWorld * this->InvNormalisationLength);
+  const float* slice0 = this->ChromaSlice(blend.Slice0);
+  const float* slice1 = this->ChromaSlice(blend.Slice1);
+  const float w1 = static_cast<float>(blend.Weight1);
+  const float w0 = 1.0f - w1;
+  const std::size_t entries = static_cast<std::size_t>(this->N) * this->N;
+  std::vector<float> out(entries * 4);
+  for (std::size_t e = 0; e < entries; ++e)
+  {
+    Store4(out.data() + 4 * e,
+      Splat4(w0) * Load4(slice0 + e * chroma::Line) +
+        Splat4(w1) * Load4(slice1 + e * chroma::Line));
+  }
+  return out;
+}
+
+//------------------------------------------------------------------------------
+RGBA PreintegrationTable::LookupBlended(const TransferFunctionTable::IndexPoint& front,
+  const TransferFunctionTable::IndexPoint& back, double lengthWorld, const float* slice) const
+{
+  const double tauBar = this->TF.MeanExtinction(front, back);
+  if (!(tauBar > 0.0))
+  {
+    return { 0.0f, 0.0f, 0.0f, 0.0f };
+  }
+  const Bilinear w = Weights(this->N, front.X, back.X);
+  Float4 s = Splat4(w.W[0]) * Load4(slice + w.Entry[0] * 4);
+  for (int k = 1; k < 4; ++k)
+  {
+    s = s + Splat4(w.W[k]) * Load4(slice + w.Entry[k] * 4);
+  }
+  return FromChroma(OpacityOf(lengthWorld * tauBar), s);
+}
+
+//------------------------------------------------------------------------------
 void PreintegrationTable::AlignedDelete::operator()(float* p) const
 {
   ::operator delete[](p, std::align_val_t(64));
@@ -53,10 +235,8 @@ void PreintegrationTable::Build(
       this->Size = size;
     }
   }
-  static_assert(preintegration::ChromaBlock == ChromaBlock, "one chroma block layout");
-  const int blocks = (q + ChromaBlock - 1) / ChromaBlock;
-  const std::size_t chromaSize =
-    improved ? static_cast<std::size_t>(blocks) * n * n * ChromaBlock * 4 : 0;
+  const int blocks = (q + chroma::Block - 1) / chroma::Block;
+  const std::size_t chromaSize = improved ? chroma::TableFloats(q, n) : 0;
   if (chromaSize != this->ChromaSize || (chromaSize > 0 && !this->Chroma))
   {
     this->Chroma.reset();
@@ -89,18 +269,11 @@ void PreintegrationTable::Build(
   job.Data = this->Data.get();
   job.Chroma = this->Chroma.get();
 
-  using BuildItemsFunction = void (*)(const preintegration::KernelJob&, std::atomic<int>&, void*);
-  BuildItemsFunction buildItems = &preintegration_baseline::BuildItems;
-  std::size_t scratchBytes = preintegration_baseline::ScratchBytes(n);
-  this->LastKernel = "baseline";
-#if defined(APV_HAVE_X86_64_V3_KERNEL)
-  if (this->KernelChoice == Kernel::Automatic && __builtin_cpu_supports("x86-64-v3"))
-  {
-    buildItems = &preintegration_x86_64_v3::BuildItems;
-    scratchBytes = preintegration_x86_64_v3::ScratchBytes(n);
-    this->LastKernel = "x86-64-v3";
-  }
-#endif
+  const preintegration::KernelEntry kernel =
+    preintegration::SelectKernel(this->KernelChoice == Kernel::Automatic);
+  const auto buildItems = kernel.BuildItems;
+  const std::size_t scratchBytes = kernel.ScratchBytes(n);
+  this->LastKernel = kernel.Name;
 
   if (numThreads <= 0)
   {

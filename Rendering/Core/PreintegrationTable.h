@@ -9,9 +9,9 @@
 #ifndef apv_PreintegrationTable_h
 #define apv_PreintegrationTable_h
 
+#include "ChromaLayout.h"
 #include "Defaults.h"
 #include "DepthQuantizer.h"
-#include "FastMath.h"
 #include "TransferFunctionTable.h"
 
 #include <array>
@@ -94,7 +94,7 @@ using RGBA = std::array<float, 4>;
  *
  * The improved depth mode keeps a chroma table of the same size (64 MiB for
  * 64 x 256 x 256): what its lookup blends, already divided by the opacity
- * and laid out so that one lookup reads few cache lines (see ChromaEntry).
+ * and laid out so that one lookup reads few cache lines (ChromaLayout.h).
  * Its lookup reads nothing else, so there the RGBA entries are only kept on
  * request (SetStoreEntries), which saves another 64 MiB and their writing.
  */
@@ -175,53 +175,7 @@ public:
    * DepthQuantizerMode::Improved and PreintegrationSettings::FractionalIndex.
    * Only valid on a built table.
    */
-  RGBA Lookup(double front, double back, double lengthWorld) const
-  {
-    const DepthQuantizer& quantizer = this->Settings.Quantizer;
-    const double depth = lengthWorld * this->InvNormalisationLength;
-    if (quantizer.GetMode() == DepthQuantizerMode::Paper)
-    {
-      return this->GetEntry(
-        quantizer.SliceIndex(depth), this->TF.QuantizedIndex(front), this->TF.QuantizedIndex(back));
-    }
-
-    // The opacity comes from the mean extinction alone; a segment without
-    // any (air in a CT, often most segments of a visible patch) is done
-    // before the depth blend and the table reads, with the same result.
-    float sum[4];
-    if (!this->Settings.FractionalIndex)
-    {
-      const int i = this->TF.QuantizedIndex(front);
-      const int j = this->TF.QuantizedIndex(back);
-      const double tauBar = this->TF.MeanExtinction(i, j);
-      if (!(tauBar > 0.0))
-      {
-        return { 0.0f, 0.0f, 0.0f, 0.0f };
-      }
-      const double alpha = OpacityOf(lengthWorld * tauBar);
-      if (i == j)
-      {
-        // The diagonal's chroma is the entry's colour exactly.
-        const std::array<double, 3>& c = this->TF.Color(i);
-        return { static_cast<float>(alpha * c[0]), static_cast<float>(alpha * c[1]),
-          static_cast<float>(alpha * c[2]), static_cast<float>(alpha) };
-      }
-      const DepthQuantizer::Blend blend = quantizer.Interpolate(depth);
-      const float w1 = static_cast<float>(blend.Weight1);
-      const float w0 = 1.0f - w1;
-      const float* e0 = this->ChromaEntry(blend.Slice0, i, j);
-      const float* e1 = this->ChromaEntry(blend.Slice1, i, j);
-      for (int c = 0; c < 4; ++c)
-      {
-        sum[c] = w0 * e0[c] + w1 * e1[c];
-      }
-      return FromChroma(alpha, sum);
-    }
-
-    DepthBlendCache cache;
-    return this->LookupPrepared(
-      this->TF.Prepare(front), this->TF.Prepare(back), lengthWorld, cache);
-  }
+  RGBA Lookup(double front, double back, double lengthWorld) const;
 
   /// The depth blend of the last segment length, kept by a caller that looks
   /// up many segments (uniform sampling repeats one length).
@@ -243,43 +197,8 @@ public:
    * of the last length. The same result as Lookup(), to the bit.
    */
   RGBA LookupPrepared(const TransferFunctionTable::IndexPoint& front,
-    const TransferFunctionTable::IndexPoint& back, double lengthWorld, DepthBlendCache& cache) const
-  {
-    float sum[4];
-    const double xf = front.X;
-    const double xb = back.X;
-    const double tauBar = this->TF.MeanExtinction(front, back);
-    if (!(tauBar > 0.0))
-    {
-      return { 0.0f, 0.0f, 0.0f, 0.0f };
-    }
-    if (lengthWorld != cache.Length)
-    {
-      cache.Blend =
-        this->Settings.Quantizer.Interpolate(lengthWorld * this->InvNormalisationLength);
-      cache.Length = lengthWorld;
-      cache.Slice0 = this->ChromaSlice(cache.Blend.Slice0);
-      cache.Slice1 = this->ChromaSlice(cache.Blend.Slice1);
-      cache.W1 = static_cast<float>(cache.Blend.Weight1);
-      cache.W0 = 1.0f - cache.W1;
-    }
-    const Bilinear w = this->Weights(xf, xb);
-    // The two slices' blocks; the four channels are summed as one vector,
-    // in the same order as channel by channel, so the result is the same to
-    // the bit.
-    const float* slice0 = cache.Slice0;
-    const float* slice1 = cache.Slice1;
-    Float4 s0 = Scale(w.W[0], Float4Load(slice0 + w.Entry[0] * ChromaLine));
-    Float4 s1 = Scale(w.W[0], Float4Load(slice1 + w.Entry[0] * ChromaLine));
-    for (int k = 1; k < 4; ++k)
-    {
-      s0 = Add(s0, Scale(w.W[k], Float4Load(slice0 + w.Entry[k] * ChromaLine)));
-      s1 = Add(s1, Scale(w.W[k], Float4Load(slice1 + w.Entry[k] * ChromaLine)));
-    }
-    const Float4 blended = Add(Scale(cache.W0, s0), Scale(cache.W1, s1));
-    Float4Store(sum, blended);
-    return FromChroma(OpacityOf(lengthWorld * tauBar), sum);
-  }
+    const TransferFunctionTable::IndexPoint& back, double lengthWorld,
+    DepthBlendCache& cache) const;
 
   /**
    * The chroma of segments of length `lengthWorld`, blended once from its
@@ -290,47 +209,13 @@ public:
    * slices per line) would not. Improved mode with the fractional index
    * only.
    */
-  std::vector<float> BlendedSlice(double lengthWorld) const
-  {
-    DepthBlendCache cache;
-    cache.Length = lengthWorld;
-    cache.Blend = this->Settings.Quantizer.Interpolate(lengthWorld * this->InvNormalisationLength);
-    const float* slice0 = this->ChromaSlice(cache.Blend.Slice0);
-    const float* slice1 = this->ChromaSlice(cache.Blend.Slice1);
-    const float w1 = static_cast<float>(cache.Blend.Weight1);
-    const float w0 = 1.0f - w1;
-    std::vector<float> out(static_cast<std::size_t>(this->N) * this->N * 4);
-    for (std::size_t e = 0; e < static_cast<std::size_t>(this->N) * this->N; ++e)
-    {
-      for (int c = 0; c < 4; ++c)
-      {
-        out[4 * e + c] = w0 * slice0[e * ChromaLine + c] + w1 * slice1[e * ChromaLine + c];
-      }
-    }
-    return out;
-  }
+  std::vector<float> BlendedSlice(double lengthWorld) const;
 
   /// LookupPrepared for a segment of the length `slice` was blended for
   /// (BlendedSlice): the same opacity, exactly, and the chroma of the same
   /// blend up to float rounding.
   RGBA LookupBlended(const TransferFunctionTable::IndexPoint& front,
-    const TransferFunctionTable::IndexPoint& back, double lengthWorld, const float* slice) const
-  {
-    const double tauBar = this->TF.MeanExtinction(front, back);
-    if (!(tauBar > 0.0))
-    {
-      return { 0.0f, 0.0f, 0.0f, 0.0f };
-    }
-    const Bilinear w = this->Weights(front.X, back.X);
-    Float4 s = Scale(w.W[0], Float4Load(slice + w.Entry[0] * 4));
-    for (int k = 1; k < 4; ++k)
-    {
-      s = Add(s, Scale(w.W[k], Float4Load(slice + w.Entry[k] * 4)));
-    }
-    float sum[4];
-    Float4Store(sum, s);
-    return FromChroma(OpacityOf(lengthWorld * tauBar), sum);
-  }
+    const TransferFunctionTable::IndexPoint& back, double lengthWorld, const float* slice) const;
 
   /// What the compositor's segment loop needs of a table in the improved
   /// mode with the fractional index: the chroma table's layout.
@@ -345,113 +230,24 @@ public:
   };
   ChromaView GetChromaView() const
   {
-    return { this->Chroma.get(), static_cast<std::size_t>(this->N) * this->N * ChromaLine,
-      ChromaLine, this->N, this->InvNormalisationLength, &this->Settings.Quantizer };
+    return { this->Chroma.get(), static_cast<std::size_t>(this->N) * this->N * chroma::Line,
+      chroma::Line, this->N, this->InvNormalisationLength, &this->Settings.Quantizer };
   }
   /// Slice r's entry (0, 0) in the chroma table.
   const float* GetChromaSlice(int r) const { return this->ChromaSlice(r); }
 
 private:
-  // The four entries a fractional lookup blends and their weights:
-  // bilinear in (front index, back - front), so that a constant segment
-  // (xb == xf) only uses diagonal entries and gets exactly the colour
-  // interpolated at xf, and the result is continuous in both endpoints.
-  // Rows i0 and i0 + 1, back indices i + d and i + d + 1 (clamped). Entries
-  // of weight 0 add nothing; transparent ones carry weight 0 in the table.
-  struct Bilinear
-  {
-    std::size_t Entry[4]; // i n + j
-    float W[4];
-  };
-  Bilinear Weights(double xf, double xb) const
-  {
-    int i0 = static_cast<int>(xf);
-    i0 = i0 > this->N - 2 ? this->N - 2 : i0;
-    // floor(delta) for |delta| <= n - 1 without the libm call: truncation,
-    // one down for negative non-integers.
-    const double delta = xb - xf;
-    int d = static_cast<int>(delta);
-    d -= static_cast<double>(d) > delta ? 1 : 0;
-    const float fi = static_cast<float>(xf - i0);
-    const float fd = static_cast<float>(delta - d);
-    const int last = this->N - 1;
-    auto clampJ = [last](int j) { return j < 0 ? 0 : (j > last ? last : j); };
-    const std::size_t row0 = static_cast<std::size_t>(i0) * this->N;
-    const std::size_t row1 = row0 + this->N;
-    Bilinear b;
-    b.Entry[0] = row0 + clampJ(i0 + d);
-    b.Entry[1] = row0 + clampJ(i0 + d + 1);
-    b.Entry[2] = row1 + clampJ(i0 + d + 1);
-    b.Entry[3] = row1 + clampJ(i0 + d + 2);
-    const float wa0 = 1.0f - fi, wb0 = 1.0f - fd;
-    b.W[0] = wa0 * wb0;
-    b.W[1] = wa0 * fd;
-    b.W[2] = fi * wb0;
-    b.W[3] = fi * fd;
-    return b;
-  }
-
-private:
-  // 1 - exp(-x) for an optical depth x >= 0. Below 1e-3 the series (relative
-  // error x^3 / 24 < 5e-11, far below float) keeps thin segments exact and
-  // is cheaper than expm1; above, 1 - exp(-x) loses at most eps / x.
-  static double OpacityOf(double x)
-  {
-    return x < 1e-3 ? x * (1.0 - 0.5 * x * (1.0 - x * (1.0 / 3.0))) : 1.0 - ExpNonPositive(-x);
-  }
-
-  // The premultiplied RGBA of opacity alpha and the chroma sum (weighted
-  // chroma, total weight in lane 3). No weight: no chroma (all the
-  // interpolated entries are transparent).
-  static RGBA FromChroma(double alpha, const float* sum)
-  {
-    if (!(sum[3] > 0.0f))
-    {
-      return { 0.0f, 0.0f, 0.0f, static_cast<float>(alpha) };
-    }
-    const double s = alpha / sum[3];
-    return { static_cast<float>(s * sum[0]), static_cast<float>(s * sum[1]),
-      static_cast<float>(s * sum[2]), static_cast<float>(alpha) };
-  }
-
   // The improved mode's chroma table, built with the entries: per entry the
   // chroma (premultiplied colour / opacity, the opacity-weighted mean colour
   // of the segment) and its weight, 1 or 0. On the diagonal the chroma is
   // the entry's colour exactly, whatever the opacity. Off the diagonal a
   // transparent entry has none (its segment has no extinction at all) and
-  // is stored as (0, 0, 0, 0), which leaves it out of the interpolation, whose
-  // weights are renormalised. Layout: blocks of ChromaBlock consecutive
-  // slices, [block][i][j][slice in block][rgbw], so the slices a lookup
-  // blends share one 64-byte line (3 times out of 4) and no division is
-  // left for the lookup.
-  static constexpr int ChromaBlock = 4;
-  // Floats per entry of a chroma block: ChromaBlock slices of (r, g, b, w).
-  static constexpr std::size_t ChromaLine = ChromaBlock * 4;
-  // Entry (0, 0) of slice r; entry (i, j) is ChromaLine (i N + j) floats on.
+  // is stored as (0, 0, 0, 0), which leaves it out of the interpolation,
+  // whose weights are renormalised. Layout: ChromaLayout.h.
   const float* ChromaSlice(int r) const
   {
-    const unsigned slice = static_cast<unsigned>(r);
-    return this->Chroma.get() +
-      (static_cast<std::size_t>(slice / ChromaBlock) * this->N * this->N) * ChromaLine +
-      (slice % ChromaBlock) * 4;
+    return this->Chroma.get() + chroma::SliceOffset(r, this->N);
   }
-  const float* ChromaEntry(int r, int i, int j) const
-  {
-    return this->ChromaSlice(r) + (static_cast<std::size_t>(i) * this->N + j) * ChromaLine;
-  }
-
-  // Four floats as one vector (GCC/Clang vector extension: SSE on x86-64),
-  // element-wise operations only, so each lane rounds as scalar code would.
-  using Float4 = float __attribute__((vector_size(16)));
-  static Float4 Float4Load(const float* p)
-  {
-    Float4 v;
-    std::memcpy(&v, p, sizeof v);
-    return v;
-  }
-  static void Float4Store(float* p, Float4 v) { std::memcpy(p, &v, sizeof v); }
-  static Float4 Scale(float w, Float4 v) { return Float4{ w, w, w, w } * v; }
-  static Float4 Add(Float4 a, Float4 b) { return a + b; }
 
   struct AlignedDelete
   {
