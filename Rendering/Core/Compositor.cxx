@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "Compositor.h"
 
+#include "FastMath.h"
+#include "Float4.h"
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -119,15 +122,6 @@ inline IndexPoint PrepareIndex(const TransferFunctionTable::IndexView& v, double
   return p;
 }
 
-using Float4 = float __attribute__((vector_size(16)));
-
-inline Float4 Load4(const float* p)
-{
-  Float4 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
 // The improved depth mode with the fractional index, the default and the
 // hot path: the same segment integral as PreintegrationTable::
 // LookupPrepared (exact opacity from the mean extinction, chroma bilinear in
@@ -218,10 +212,10 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
     const std::size_t e2 = row0 + n + clampJ(i0 + d + 1);
     const std::size_t e3 = row0 + n + clampJ(i0 + d + 2);
     const float wa0 = 1.0f - fi, wb0 = 1.0f - fd;
-    const Float4 q0 = { wa0 * wb0, wa0 * wb0, wa0 * wb0, wa0 * wb0 };
-    const Float4 q1 = { wa0 * fd, wa0 * fd, wa0 * fd, wa0 * fd };
-    const Float4 q2 = { fi * wb0, fi * wb0, fi * wb0, fi * wb0 };
-    const Float4 q3 = { fi * fd, fi * fd, fi * fd, fi * fd };
+    const Float4 q0 = Splat4(wa0 * wb0);
+    const Float4 q1 = Splat4(wa0 * fd);
+    const Float4 q2 = Splat4(fi * wb0);
+    const Float4 q3 = Splat4(fi * fd);
     Float4 sum;
     if (fixedSlice && std::fabs(length - fixedLength) <= fixedTolerance)
     {
@@ -245,7 +239,7 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
         q2 * Load4(slice0 + s * e2) + q3 * Load4(slice0 + s * e3);
       const Float4 b = q0 * Load4(slice1 + s * e0) + q1 * Load4(slice1 + s * e1) +
         q2 * Load4(slice1 + s * e2) + q3 * Load4(slice1 + s * e3);
-      sum = Float4{ w0, w0, w0, w0 } * a + Float4{ w1, w1, w1, w1 } * b;
+      sum = Splat4(w0) * a + Splat4(w1) * b;
     }
     // Chroma weight 0: all the interpolated entries are transparent.
     const double scale = sum[3] > 0.0f ? alpha / sum[3] : 0.0;
