@@ -160,6 +160,37 @@ APV_ALWAYS_INLINE double FieldAt(const PatchView<T>& volume, const PatchBox& box
   return f0 + f[2] * (f1 - f0);
 }
 
+/// The cell (along axis a, within [first, last]) that a walk stepping at
+/// the crossing times RayAxes::Crossing is in at time t (a walk steps when
+/// the crossing time is at most the current time), starting from a guess
+/// next to it.
+inline double ConsistentCell(const RayAxes& r, int a, double c, int first, int last, double t)
+{
+  if (r.Step[a] > 0)
+  {
+    while (c < last && r.Crossing(a, c + 1.0) <= t)
+    {
+      c += 1.0;
+    }
+    while (c > first && r.Crossing(a, c) > t)
+    {
+      c -= 1.0;
+    }
+  }
+  else if (r.Step[a] < 0)
+  {
+    while (c > first && r.Crossing(a, c) <= t)
+    {
+      c -= 1.0;
+    }
+    while (c < last && r.Crossing(a, c + 1.0) > t)
+    {
+      c += 1.0;
+    }
+  }
+  return c;
+}
+
 /// The 3D DDA over the cells of `box` (a box of `volume`'s cells, in the
 /// volume's index space) along the piece [tEnter, tExit] of the ray, which
 /// must lie in the box. Calls visit(ta, tb, values, valid, p0, dp) for
@@ -195,6 +226,12 @@ std::uint64_t WalkCells(const PatchView<T>& volume, const PatchBox& box, const R
     // entry points that rounding put just outside the box.
     double c = r.Step[a] < 0 ? std::ceil(p) - 1.0 : std::floor(p);
     c = std::min(std::max(c, static_cast<double>(first)), static_cast<double>(last));
+    // Then the cell a walk from further back would be in at tEnter, by the
+    // same crossing times it steps at (RayGeometry.h): the position, which
+    // rounds differently, may put the ray a hair on the other side of a
+    // face it crosses at tEnter. So a walk restarted at a patch face has
+    // the very pieces of one that went on.
+    c = ConsistentCell(r, a, c, first, last, tEnter);
     cell[a] = static_cast<int>(c);
     lastCell[a] = r.Step[a] > 0 ? last : r.Step[a] < 0 ? first : cell[a];
     oc[a] = r.Origin[a] - c;
@@ -254,7 +291,7 @@ std::uint64_t WalkCells(const PatchView<T>& volume, const PatchBox& box, const R
       if (tNext[a] <= tAxis)
       {
         cell[a] += r.Step[a];
-        oc[a] -= r.Step[a];
+        oc[a] = r.Origin[a] - cell[a]; // from the cell, not accumulated: restarts agree
         bound[a] += r.Step[a];
         base += r.Step[a] * st[a];
         tNext[a] = crossing(a);
@@ -618,8 +655,27 @@ private:
       int parts = 1;
       if (bound * sensitivity > error)
       {
+        // A part's bound falls about with the square of its length, not
+        // exactly (its ends move the linear factor): more parts until every
+        // part's own bound passes, at most kMaxSubdivision.
         const double needed = std::ceil(std::sqrt(bound * sensitivity / error));
         parts = needed < kMaxSubdivision ? static_cast<int>(needed) : kMaxSubdivision;
+        while (parts < kMaxSubdivision)
+        {
+          bool pass = true;
+          for (int k = 0; k < parts && pass; ++k)
+          {
+            const double a = u0 + (u1 - u0) * (static_cast<double>(k) / parts);
+            const double b =
+              k + 1 == parts ? u1 : u0 + (u1 - u0) * (static_cast<double>(k + 1) / parts);
+            pass = ChordBound(c, a, b) * sensitivity <= error;
+          }
+          if (pass)
+          {
+            break;
+          }
+          ++parts;
+        }
       }
       double uPrev = u0;
       for (int k = 1; k <= parts; ++k)

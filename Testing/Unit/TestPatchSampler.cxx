@@ -1472,3 +1472,248 @@ TEST(PatchSampler, MarschnerLobbSampleCounts)
 }
 
 } // namespace
+
+// ---------------------------------------------------------------------------
+// The error-bounded criterion and the ray sampler
+
+namespace
+{
+// A transfer function over [lo, hi] with a steep opacity band and a flat
+// transparent range, so that the sensitivity differs across values.
+apv::TransferFunctionTable BandTF(double lo, double hi)
+{
+  const int n = 64;
+  std::vector<std::array<double, 3>> colors(n);
+  std::vector<double> opacities(n);
+  for (int k = 0; k < n; ++k)
+  {
+    const double x = k / double(n - 1);
+    colors[k] = { x, 1.0 - x, 0.5 };
+    opacities[k] = x < 0.3 ? 0.0 : (x < 0.6 ? 0.8 * (x - 0.3) : 0.05);
+  }
+  return apv::TransferFunctionTable(colors, opacities, lo, hi, 1.0);
+}
+
+// The largest departure of the true field from the chord between each pair
+// of consecutive samples (dense, at 64 points per cell piece).
+template <typename T>
+long double WorstChordDeparture(const Grid<T>& g, const IndexRay& ray, const SampleList& s,
+  std::size_t& segments, long double& largestSpan)
+{
+  long double worst = 0;
+  for (std::size_t i = 0; i + 1 < s.size(); ++i)
+  {
+    if (!std::isfinite(s[i].value) || !std::isfinite(s[i + 1].value))
+    {
+      continue;
+    }
+    const long double a = s[i].depth, b = s[i + 1].depth;
+    const std::vector<long double> cross = Crossings(g.Cells, ray, a, b);
+    std::vector<long double> bounds{ a };
+    bounds.insert(bounds.end(), cross.begin(), cross.end());
+    bounds.push_back(b);
+    for (std::size_t p = 0; p + 1 < bounds.size(); ++p)
+    {
+      for (int k = 0; k <= 64; ++k)
+      {
+        const long double t = bounds[p] + (bounds[p + 1] - bounds[p]) * k / 64;
+        const long double chord = s[i].value + (s[i + 1].value - s[i].value) * (t - a) / (b - a);
+        worst = std::max(worst, std::fabs(RefAt(g, ray, t) - chord));
+      }
+    }
+    ++segments;
+    largestSpan = std::max(largestSpan, b - a);
+  }
+  return worst;
+}
+}
+
+// The defining property of the error criterion: between two kept samples,
+// the field departs from their chord by at most Error / Sensitivity (the
+// per-patch API bounds the sensitivity by the whole transfer function's).
+// Not vacuous: intervals are merged across cells, and the bound is used.
+TEST(PatchSampler, ErrorBoundHoldsBetweenKeptSamples)
+{
+  for (int field = 0; field < 2; ++field)
+  {
+    const Grid<double> g = field == 0 ? SmoothGrid({ 12, 10, 9 }) : RandomGrid(61, { 9, 8, 7 });
+    double lo, hi;
+    ValueRange(g, lo, hi);
+    const apv::TransferFunctionTable tf = BandTF(lo, hi);
+    const double sensitivity = tf.Sensitivity(lo, hi);
+    // (On the random field a tolerance of 1e-3 needs more than the 64 parts
+    // a cell may be cut into, where the bound is no longer kept: see
+    // kMaxSubdivision.)
+    const std::vector<double> errors =
+      field == 0 ? std::vector<double>{ 1e-1, 1e-2, 1e-3 } : std::vector<double>{ 1e-1, 1e-2 };
+    for (double error : errors)
+    {
+      AdaptiveTolerances tol{ 1e9, 1000, kInf };
+      tol.TransferFunction = &tf;
+      tol.Criterion = apv::MergeCriterion::ErrorBound;
+      tol.Error = error;
+      RayMaker maker(71 + field, g.Cells);
+      long double worstRatio = 0;
+      std::size_t segments = 0, cells = 0;
+      long double largestSpan = 0;
+      for (int n = 0; n < 2000; ++n)
+      {
+        const RayCase rc = maker.Next(n % NumRayKinds);
+        const SampleList s = Adaptive(g, rc, tol);
+        const long double worst = WorstChordDeparture(g, rc.Ray, s, segments, largestSpan);
+        worstRatio = std::max(worstRatio, worst * sensitivity / error);
+        long double t0, t1;
+        if (s.size() >= 2 && RefClip(g.Cells, rc.Ray, rc.TMin, rc.TMax, t0, t1))
+        {
+          cells += Crossings(g.Cells, rc.Ray, t0, t1).size() + 1;
+        }
+        ASSERT_LE(worstRatio, 1.0 + 1e-9)
+          << "field " << field << " error " << error << " ray " << n;
+      }
+      std::cout << "field " << field << " error " << error << ": " << segments << " segments for "
+                << cells << " cells, longest " << static_cast<double>(largestSpan)
+                << ", worst departure / bound " << static_cast<double>(worstRatio) << "\n";
+      if (field == 0 && error >= 1e-1)
+      {
+        EXPECT_LT(segments, cells) << "intervals merged across cells";
+      }
+      EXPECT_GT(worstRatio, 0.05) << "the bound is used, not vacuous";
+    }
+  }
+}
+
+namespace
+{
+// The ray sampler over a whole volume cut into patches of `size` cells:
+// the samples of every visible run, concatenated.
+template <typename T>
+SampleList SampleRay(const Grid<T>& g, int size, const apv::RaySettings& settings,
+  const IndexRay& ray, double tMin, double tMax, apv::SamplerCounters* counters = nullptr)
+{
+  apv::PatchGrid patches(g.Cells, size);
+  patches.ComputeStatistics(g.View());
+  SampleList out;
+  apv::RaySampler<T> sampler(g.View(), patches, settings, out);
+  apv::RayAxes axes;
+  if (!apv::PrepareRay(ray, axes))
+  {
+    return out;
+  }
+  sampler.BeginRay(axes);
+  patches.Walk(axes, tMin, tMax,
+    [&](std::size_t index, const apv::PatchBox& box, double a, double b)
+    {
+      sampler.SamplePatch(index, box, a, b);
+      return true;
+    });
+  sampler.EndRun();
+  if (counters)
+  {
+    *counters = sampler.GetCounters();
+  }
+  return out;
+}
+}
+
+// Uniform sampling from sample to sample over patches of a run gives the
+// samples of the cell-walking sampler over the whole volume (one patch):
+// the same depths, values within rounding, and no sample on patch faces.
+TEST(RaySampler, UniformRunsMatchTheCellWalkOverTheWholeVolume)
+{
+  const Grid<double> g = SmoothGrid({ 23, 17, 20 });
+  RayMaker maker(81, g.Cells);
+  apv::RaySettings settings;
+  settings.Sampling = apv::SamplingMethod::Uniform;
+  double worst = 0.0;
+  int checked = 0;
+  for (int n = 0; n < 3000; ++n)
+  {
+    const RayCase rc = maker.Next(n % NumRayKinds);
+    settings.Step = 0.13 + 0.5 * maker.Unit();
+    const SampleList whole = Uniform(g, rc, settings.Step);
+    for (int size : { 4, 7 })
+    {
+      const SampleList runs = SampleRay(g, size, settings, rc.Ray, rc.TMin, rc.TMax);
+      ASSERT_EQ(runs.size(), whole.size()) << "ray " << n << " patch size " << size;
+      for (std::size_t i = 0; i < runs.size(); ++i)
+      {
+        ASSERT_EQ(runs[i].depth, whole[i].depth) << "ray " << n << " sample " << i;
+        worst = std::max(worst, std::fabs(runs[i].value - whole[i].value));
+      }
+      checked += !runs.empty();
+    }
+  }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_GT(checked, 2000);
+}
+
+// Adaptive runs over patches give the samples of the per-patch sampler on
+// the whole volume: patch faces are not samples of their own (paper
+// criterion, whose merging does not depend on patches).
+TEST(RaySampler, AdaptiveRunsMatchOnePatch)
+{
+  const Grid<double> g = RandomGrid(83, { 19, 13, 16 });
+  RayMaker maker(85, g.Cells);
+  apv::RaySettings settings;
+  settings.Sampling = apv::SamplingMethod::Adaptive;
+  settings.Tolerances = AdaptiveTolerances{ 3.0, 6, 0.2 };
+  std::size_t mismatches = 0, rays = 0;
+  for (int n = 0; n < 2000; ++n)
+  {
+    const RayCase rc = maker.Next(n % NumRayKinds);
+    const SampleList whole = Adaptive(g, rc, settings.Tolerances);
+    const SampleList runs = SampleRay(g, 5, settings, rc.Ray, rc.TMin, rc.TMax);
+    rays += !whole.empty();
+    bool same = runs.size() == whole.size();
+    for (std::size_t i = 0; same && i < runs.size(); ++i)
+    {
+      same = runs[i].depth == whole[i].depth &&
+        (runs[i].value == whole[i].value || std::fabs(runs[i].value - whole[i].value) <= 1e-12);
+    }
+    if (!same && mismatches == 0)
+    {
+      std::cout << "first mismatch, ray " << n << " kind " << rc.Kind << ": " << runs.size()
+                << " against " << whole.size() << " samples\n";
+      for (std::size_t i = 0; i < std::min(runs.size(), whole.size()); ++i)
+      {
+        if (runs[i].depth != whole[i].depth || runs[i].value != whole[i].value)
+        {
+          std::cout.precision(17);
+          std::cout << "  sample " << i << ": " << runs[i].depth << " " << runs[i].value << " | "
+                    << whole[i].depth << " " << whole[i].value << "\n";
+        }
+      }
+    }
+    mismatches += !same;
+  }
+  EXPECT_EQ(mismatches, 0u) << "of " << rays << " rays";
+}
+
+// A linear field: with the error criterion every patch is crossed as one
+// piece, its cells not walked, and the samples are exact.
+TEST(RaySampler, LinearPatchesAreCrossedWhole)
+{
+  const Grid<double> g = MakeGrid<double>(
+    { 16, 16, 16 }, [](int i, int j, int k) { return 0.01 * i + 0.02 * j + 0.03 * k; });
+  double lo, hi;
+  ValueRange(g, lo, hi);
+  const apv::TransferFunctionTable tf = BandTF(lo, hi);
+  apv::RaySettings settings;
+  settings.Tolerances = AdaptiveTolerances{ 1e9, 1000, kInf };
+  settings.Tolerances.TransferFunction = &tf;
+  settings.Tolerances.Criterion = apv::MergeCriterion::ErrorBound;
+  settings.Tolerances.Error = 1e-6;
+  const IndexRay ray{ { -1.0, 3.3, 2.2 }, { 0.9, 0.3, 0.31 } };
+  apv::SamplerCounters counters;
+  const SampleList s = SampleRay(g, 8, settings, ray, 0.0, 100.0, &counters);
+  EXPECT_EQ(counters.Cells, 0u);
+  EXPECT_EQ(counters.LinearPatches, counters.Patches);
+  ASSERT_GE(s.size(), 2u);
+  for (const Sample& x : s)
+  {
+    EXPECT_NEAR(x.value, static_cast<double>(RefAt(g, ray, x.depth)), 1e-12);
+  }
+  // One sample per patch crossed at most (and the entry): a linear ramp
+  // needs nothing in between.
+  EXPECT_LE(s.size(), counters.Patches + 1);
+}
