@@ -33,6 +33,7 @@ set(other_tests
   TestAdaptiveVolumeMapperVersusFixedPoint
   TestAdaptiveVolumeMapperAdaptiveVersusUniform
   TestAdaptiveVolumeMapperOpenEXR
+  TestAdaptiveVolumeMapperDisplay
   TestAdaptiveVolumeMapperBadInput
   TestAdaptiveVolumeMapperTableRebuild
   TestAdaptiveVolumeMapperHardCases

@@ -467,3 +467,108 @@ TEST(FastMath, LogPositiveMatchesStdLog)
   EXPECT_TRUE(std::isnan(apv::LogPositive(-1.0)));
   std::cout << "largest absolute error of LogPositive: " << worst << "\n";
 }
+
+namespace
+{
+// A transfer function with colour and opacity varying over the range, and
+// a transparent stretch, for comparisons between lookup paths.
+TransferFunctionTable Varied(int n)
+{
+  std::vector<std::array<double, 3>> colors(n);
+  std::vector<double> opacities(n);
+  for (int k = 0; k < n; ++k)
+  {
+    const double x = k / double(n - 1);
+    colors[k] = { x, 0.5 + 0.4 * std::sin(7.0 * x), 1.0 - x };
+    opacities[k] = x < 0.2 ? 0.0 : 0.3 * x * x;
+  }
+  return TransferFunctionTable(colors, opacities, -1.0, 2.0, 0.7);
+}
+}
+
+// A run that arrives in pieces (CompositeStream, patch by patch) gives,
+// to the bit, the result of one Composite of the whole run, for every
+// method, split anywhere, with gaps and early termination.
+TEST(Compositor, StreamingIsOneCompositeToTheBit)
+{
+  const TransferFunctionTable tf = Varied(64);
+  PreintegrationTable paper, quantized, fractional;
+  PreintegrationSettings p = Improved(30.0, false);
+  p.Quantizer = DepthQuantizer(DepthQuantizerMode::Paper);
+  paper.Build(tf, p, 1);
+  quantized.Build(tf, Improved(30.0, false), 1);
+  fractional.Build(tf, Improved(30.0, true), 1);
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (double threshold : { 2.0, 0.9 })
+  {
+    const std::vector<Compositor> compositors = { Compositor(paper, Threshold(threshold)),
+      Compositor(quantized, Threshold(threshold)), Compositor(fractional, Threshold(threshold)),
+      Compositor(tf, Threshold(threshold)) };
+    for (int run = 0; run < 300; ++run)
+    {
+      SampleList s = Samples(
+        RandomDepths(0.0, 40.0, 60, 100 + run), [&](double) { return -1.2 + 3.4 * u(rng); });
+      if (run % 3 == 0)
+      {
+        s[10 + run % 20].value = NaN; // a gap
+      }
+      for (const Compositor& c : compositors)
+      {
+        RayAccumulator whole;
+        c.Composite(s, whole);
+        RayAccumulator pieces;
+        std::size_t at = 0;
+        while (at < s.size() && !pieces.Terminated)
+        {
+          const std::size_t count = std::min(s.size() - at, std::size_t(1 + u(rng) * 9));
+          c.CompositeStream(s.data() + at, count, pieces);
+          at += count;
+        }
+        for (int ch = 0; ch < 4; ++ch)
+        {
+          ASSERT_EQ(pieces.RGBA[ch], whole.RGBA[ch]) << "run " << run << " channel " << ch;
+        }
+        ASSERT_EQ(pieces.FirstHitDepth, whole.FirstHitDepth);
+        ASSERT_EQ(pieces.Terminated, whole.Terminated);
+      }
+    }
+  }
+}
+
+// Segments of the fixed length (uniform sampling) composite through the
+// pre-blended slice: the same as through the two depth slices, to float
+// rounding, at lengths on and between the slices' depths.
+TEST(Compositor, FixedLengthSliceMatchesTheTwoSliceBlend)
+{
+  const TransferFunctionTable tf = Varied(128);
+  PreintegrationTable table;
+  table.Build(tf, Improved(50.0, true), 1);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 2.0);
+  double worst = 0.0;
+  for (double step : { 0.05, 0.37, 1.0, 2.9 })
+  {
+    CompositorSettings fixed = Threshold(2);
+    fixed.FixedLength = step;
+    const Compositor withSlice(table, fixed);
+    const Compositor without(table, Threshold(2));
+    for (int run = 0; run < 200; ++run)
+    {
+      SampleList s;
+      for (int k = 0; k < 40; ++k)
+      {
+        s.push_back({ k * step, u(rng) });
+      }
+      RayAccumulator a, b;
+      withSlice.Composite(s, a);
+      without.Composite(s, b);
+      for (int ch = 0; ch < 4; ++ch)
+      {
+        worst = std::max(worst, std::fabs(a.RGBA[ch] - b.RGBA[ch]));
+      }
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+  std::cout << "fixed-length slice against the two-slice blend: " << worst << "\n";
+}

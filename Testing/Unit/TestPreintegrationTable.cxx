@@ -763,3 +763,50 @@ TEST(PreintegrationTable, FractionalLookupFollowsTheUnquantizedRamp)
 }
 
 } // namespace
+
+// The O(1) sensitivity (sparse table) against a scan of the bins a range
+// touches, on random transfer functions with transparent runs and steps.
+TEST(TransferFunctionTable, SensitivityMatchesAScanOfTheBins)
+{
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int table = 0; table < 40; ++table)
+  {
+    const int n = 2 + static_cast<int>(u(rng) * 300);
+    std::vector<std::array<double, 3>> colors(n);
+    std::vector<double> opacities(n);
+    for (int k = 0; k < n; ++k)
+    {
+      colors[k] = { u(rng), u(rng), u(rng) };
+      opacities[k] = u(rng) < 0.4 ? 0.0 : u(rng);
+    }
+    const double lo = -3.0, hi = 5.0;
+    const TransferFunctionTable tf(colors, opacities, lo, hi, 0.5 + u(rng));
+    const double perScalar = (n - 1) / (hi - lo);
+    for (int q = 0; q < 300; ++q)
+    {
+      const double a = -4.0 + 10.0 * u(rng);
+      const double b = a + (u(rng) < 0.2 ? 0.0 : 4.0 * u(rng) * u(rng));
+      const double xa = tf.FractionalIndex(a), xb = tf.FractionalIndex(b);
+      int first = std::min(static_cast<int>(xa), n - 2);
+      int last = std::min(static_cast<int>(std::ceil(xb)) - 1, n - 2);
+      last = std::max(last, first);
+      double scan = 0.0;
+      for (int k = first; k <= last; ++k)
+      {
+        const double t0 = tf.Extinction(k), t1 = tf.Extinction(k + 1);
+        double m = std::fabs(t1 - t0);
+        for (int c = 0; c < 3; ++c)
+        {
+          m = std::max(m, std::fabs(tf.Color(k + 1)[c] * t1 - tf.Color(k)[c] * t0));
+        }
+        scan = std::max(scan, m * perScalar);
+      }
+      ASSERT_NEAR(tf.Sensitivity(a, b), scan, 1e-12 * (1.0 + scan))
+        << "table " << table << " [" << a << ", " << b << "]";
+    }
+  }
+  // A degenerate range: a step whose steepness is unbounded.
+  const TransferFunctionTable step({ { 1, 1, 1 }, { 1, 1, 1 } }, { 0.0, 0.5 }, 1.0, 1.0);
+  EXPECT_TRUE(std::isinf(step.Sensitivity(0.0, 2.0)));
+}
