@@ -131,7 +131,9 @@ public:
   ///@{
   /// ERROR_BOUNDED_MERGING: the largest bound on the error of the optical
   /// depth (and of the emission) of a merged interval, per smallest voxel
-  /// edge of length (default 1e-3).
+  /// edge of length (default 1e-4: on the study's scenes at least as
+  /// accurate as the paper merging's defaults, ToleranceRange 1/64, which the
+  /// mapper used before; see the README).
   vtkSetClampMacro(ToleranceError, double, 0.0, VTK_DOUBLE_MAX);
   vtkGetMacro(ToleranceError, double);
   ///@}

@@ -29,7 +29,7 @@ constexpr int ToleranceNumber = 8;
 constexpr double ToleranceRangeFraction = 1.0 / 64.0;
 /// Error-bounded merging: the largest bound on the error of optical depth
 /// (and emission) per smallest voxel edge of length.
-constexpr double ToleranceErrorPerVoxel = 1e-3;
+constexpr double ToleranceErrorPerVoxel = 1e-4;
 /// A ray stops once its opacity reaches this: what is left behind is below
 /// 1/1000, a quarter of an 8-bit level.
 constexpr double TerminationOpacity = 0.999;
