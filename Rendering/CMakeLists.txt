@@ -6,7 +6,8 @@ set(classes
 
 vtk_module_add_module(AdaptiveVolume::Rendering
   CLASSES ${classes}
-  SOURCES OpenEXRImageWriter.cxx
+  SOURCES OpenEXRImageWriter.cxx AtomicFile.cxx
+  HEADERS AtomicFile.h
   PRIVATE_HEADERS OpenEXRImageWriter.h)
 # BUILD_INTERFACE keeps the static core out of any export set: it is linked
 # into this shared library and never installed on its own.

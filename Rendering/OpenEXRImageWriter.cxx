@@ -1,5 +1,7 @@
 #include "OpenEXRImageWriter.h"
 
+#include "AtomicFile.h"
+
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
@@ -48,9 +50,15 @@ void WriteOpenEXR(const std::string& path, const RenderedImageView& image)
       Imf::Slice(Imf::UINT, (char*)(image.SampleCount + top), sizeof(std::uint32_t),
         -w * static_cast<std::ptrdiff_t>(sizeof(std::uint32_t))));
 
-    Imf::OutputFile file(path.c_str(), header);
-    file.setFrameBuffer(frame);
-    file.writePixels(image.Height);
+    // Into a temporary file renamed over `path` when complete: a failed
+    // write leaves what was there.
+    WriteAtomically(path,
+      [&](const std::string& temporary)
+      {
+        Imf::OutputFile file(temporary.c_str(), header);
+        file.setFrameBuffer(frame);
+        file.writePixels(image.Height);
+      });
   }
   catch (const std::exception& e)
   {

@@ -29,7 +29,8 @@ struct RenderedImageView
 /// SampleCount (UINT).
 constexpr const char* SampleCountChannel = "SampleCount";
 
-/// Writes the image; throws std::runtime_error naming the file and the
+/// Writes the image, atomically (AtomicFile.h): a failed write leaves the
+/// previous file intact. Throws std::runtime_error naming the file and the
 /// problem if it cannot.
 void WriteOpenEXR(const std::string& path, const RenderedImageView& image);
 

@@ -15,6 +15,7 @@
 //                   [--merging paper|error] [--tolerance-error PER_VOXEL]
 //                   [--depth-slices Q] [--table-size N]
 //   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
+#include "AtomicFile.h"
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
@@ -378,9 +379,17 @@ int main(int argc, char* argv[])
     grab->Update();
     vtkNew<vtkPNGWriter> png;
     const std::string pngFile = options.Output + ".png";
-    png->SetFileName(pngFile.c_str());
     png->SetInputConnection(grab->GetOutputPort());
-    png->Write();
+    apv::WriteAtomically(pngFile,
+      [&](const std::string& temporary)
+      {
+        png->SetFileName(temporary.c_str());
+        png->Write();
+        if (png->GetErrorCode() != 0)
+        {
+          throw std::runtime_error("cannot write the PNG file '" + pngFile + "'");
+        }
+      });
     std::cout << "png: " << pngFile << "\n";
     if (options.Mapper == "apv")
     {

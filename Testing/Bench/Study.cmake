@@ -12,7 +12,7 @@ add_library(apvStudyTools STATIC
 target_include_directories(apvStudyTools PUBLIC "${apv_study_dir}")
 target_link_libraries(apvStudyTools
   PUBLIC apvScenes VTK::CommonCore VTK::CommonDataModel VTK::CommonMath VTK::RenderingCore
-    VTK::IOImage OpenEXR::OpenEXR Threads::Threads
+    VTK::IOImage OpenEXR::OpenEXR Threads::Threads AdaptiveVolume::Rendering
   PRIVATE apv_warnings)
 
 add_executable(apvReference "${apv_study_dir}/apvReference.cxx")

@@ -1,10 +1,13 @@
 // OpenEXR round trip: the file the mapper writes is read back with the
 // OpenEXR library; its channel names, types and values must be the mapper's
-// result image.
+// result image. Writes are atomic: a write into a folder that does not
+// exist fails without a file, and a rewrite replaces the file and leaves no
+// temporary file beside it.
 #include "TestUtilities.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkFloatArray.h"
 #include "vtkPointData.h"
+#include "vtkTestErrorObserver.h"
 #include "vtkTypeUInt32Array.h"
 
 #include <ImfChannelList.h>
@@ -13,6 +16,7 @@
 #include <ImfInputFile.h>
 
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <set>
 #include <vector>
@@ -126,6 +130,40 @@ int TestAdaptiveVolumeMapperOpenEXR(int argc, char* argv[])
   {
     std::cerr << "the image is empty: a round trip of nothing proves nothing\n";
     return 1;
+  }
+
+  // A folder that does not exist: the write fails with an error naming the
+  // file, and creates nothing.
+  const std::string missing = temp + "/no-such-folder-apv/TestAdaptiveVolumeMapperOpenEXR.exr";
+  vtkNew<vtkTest::ErrorObserver> errors;
+  const unsigned long observer = mapper->AddObserver(vtkCommand::ErrorEvent, errors);
+  if (mapper->WriteOpenEXR(missing.c_str()) || std::filesystem::exists(missing))
+  {
+    std::cerr << "a write into a missing folder succeeded or left a file\n";
+    return 1;
+  }
+  const std::string message = errors->GetErrorMessage();
+  if (errors->CheckErrorMessage(missing) != 0)
+  {
+    std::cerr << "the error does not name the file\n";
+    return 1;
+  }
+  std::cout << "ok: " << message << "\n";
+  mapper->RemoveObserver(observer);
+  // Rewriting the file replaces it in one step; nothing else is left in the
+  // folder under its name.
+  if (!mapper->WriteOpenEXR(file.c_str()))
+  {
+    return 1;
+  }
+  const std::string stem = ".TestAdaptiveVolumeMapperOpenEXR.exr.tmp";
+  for (const auto& entry : std::filesystem::directory_iterator(temp))
+  {
+    if (entry.path().filename().string().rfind(stem, 0) == 0)
+    {
+      std::cerr << "temporary file left behind: " << entry.path() << "\n";
+      return 1;
+    }
   }
   std::cout << "OpenEXR round trip of " << pixels << " pixels (" << visible << " visible) ok\n";
   return 0;
