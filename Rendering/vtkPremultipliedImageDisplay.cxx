@@ -65,6 +65,10 @@ bool vtkPremultipliedImageDisplay::Draw(
   impl.Texture->SetMagnificationFilter(vtkTextureObject::Nearest);
   impl.Texture->SetWrapS(vtkTextureObject::ClampToEdge);
   impl.Texture->SetWrapT(vtkTextureObject::ClampToEdge);
+  // Half floats on the GPU (8 bytes a pixel instead of 16): 11 significant
+  // bits are far beyond the framebuffer's 8, and keep faint premultiplied
+  // colours (down to 6e-8) that 8-bit texels would round away.
+  impl.Texture->SetInternalFormat(GL_RGBA16F);
   if (!impl.Texture->Create2DFromRaw(static_cast<unsigned int>(width),
         static_cast<unsigned int>(height), 4, VTK_FLOAT, const_cast<float*>(rgba)))
   {
