@@ -46,13 +46,15 @@ from fractions import Fraction
 # ---------------------------------------------------------------------------
 UNIFORM_STEPS = ["2", "1", "1/2", "1/4", "1/8"]  # voxels: ours, uniform and post-classification
 # Adaptive sampling, error-bounded merging (the default): ToleranceError per
-# voxel; None: the mapper's default (1e-3).
-TOLERANCE_ERRORS = ["3e-2", "1e-2", "3e-3", None, "3e-4", "1e-4"]
+# voxel; None: the mapper's default (1e-4).
+TOLERANCE_ERRORS = ["3e-2", "1e-2", "3e-3", "1e-3", "3e-4", None, "3e-5"]
 # Adaptive sampling, the paper's merging: ToleranceRange (1/64 was the
 # default until the error bound replaced it).
 TOLERANCE_RANGES = ["1/16", "1/64", "1/256"]
 VTK_STEPS = ["2", "1", "1/2", "1/4"]  # voxels: fixed point and GPU
-DEPTH_SLICES = [16, 32, 64, 128]  # q, at uniform 1/2 voxel
+# q, at the adaptive default: uniform steps of one length read a slice
+# pre-blended at that length, so only adaptive sampling uses the depth axis.
+DEPTH_SLICES = [8, 16, 32, 64]
 TABLE_SIZES = [128, 256, 512]  # n, at uniform 1/2 voxel
 PAPER_TABLE = ["--preintegration", "paper", "--quantization", "paper"]
 
@@ -85,7 +87,7 @@ CONFIGURATIONS = (
     + [(f"adaptive-paper-range-{r}", "adaptive-paper", adaptive_paper(r)) for r in TOLERANCE_RANGES]
     + [("adaptive-default-paper-table", "paper-table", adaptive() + PAPER_TABLE),
        ("uniform-1/2-paper-table", "paper-table", uniform("1/2") + PAPER_TABLE)]
-    + [(f"uniform-1/2-q{q}", "table-depth-slices", uniform("1/2") + ["--depth-slices", str(q)]) for q in DEPTH_SLICES]
+    + [(f"adaptive-default-q{q}", "table-depth-slices", adaptive() + ["--depth-slices", str(q)]) for q in DEPTH_SLICES]
     + [(f"uniform-1/2-n{n}", "table-size", uniform("1/2") + ["--table-size", str(n)]) for n in TABLE_SIZES]
     + [(f"post-classification-{d}", "post-classification", uniform(d) + ["--compositing", "post-classification"])
        for d in UNIFORM_STEPS]
@@ -105,7 +107,7 @@ FAMILIES = {
     "today": ("landed main before this study (same scene, same run)", "tab:pink", "h", False),
     "post-classification": ("ours, post-classification", "tab:green", "v", True),
     "paper-table": ("ours, paper table (Eq. 5-7)", "tab:red", "X", False),
-    "table-depth-slices": ("ours, table q sweep (uniform 1/2)", "tab:purple", "P", True),
+    "table-depth-slices": ("ours, table q sweep (adaptive default)", "tab:purple", "P", True),
     "table-size": ("ours, table n sweep (uniform 1/2)", "tab:brown", "D", True),
     "fixedpoint": ("vtkFixedPointVolumeRayCastMapper (8-bit)", "black", "s", True),
     "gpu": ("vtkGPUVolumeRayCastMapper, llvmpipe (8-bit)", "tab:gray", "*", True),
@@ -727,19 +729,19 @@ def scene_report(name, info, results, reference, head, fit, header, o, size):
     lines += ["## All configurations", "",
               "PSNR: ours on the float image, VTK's mappers on the 8-bit PNG; bias = mean of image minus "
               "reference (RGB); shift: best integer shift of the PNG (checked runs).", "",
-              "| configuration | family | frame time (s) | spread (s) | samples | PSNR (dB) | PSNR 8-bit PNG | "
-              "PSNR float as 8-bit | RMSE | bias | peak MB | shift |",
-              "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+              "| configuration | family | frame time (s) | spread (s) | samples | cells visited | PSNR (dB) | "
+              "PSNR 8-bit PNG | PSNR float as 8-bit | RMSE | bias | peak MB | shift |",
+              "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     for r in results:
         if r["error"]:
-            lines.append(f"| {r['name']} | {r['family']} | failed: {r['error'][:80]} |  |  |  |  |  |  |  |  |  |")
+            lines.append(f"| {r['name']} | {r['family']} | failed: {r['error'][:80]} |  |  |  |  |  |  |  |  |  |  |")
             continue
         lines.append(
             f"| {r['name']} | {r['family']} | {fmt(r['seconds'], 3)} | {fmt(r['seconds_min'])}-{fmt(r['seconds_max'])} | "
-            f"{r['samples'] or '-'} | {fmt(r['psnr'])} | {fmt(r['psnr_8bit'])} | {fmt(r['psnr_float_8bit'])} | "
+            f"{r['samples'] or '-'} | {r.get('cells') or '-'} | {fmt(r['psnr'])} | {fmt(r['psnr_8bit'])} | {fmt(r['psnr_float_8bit'])} | "
             f"{fmt(r['rmse'], 5)} | {r['bias']:+.5f} | {fmt(r['peak_mb'], 0)} | {r['best_shift'] or ''} |"
             if finite(r["bias"]) else
-            f"| {r['name']} | {r['family']} | {fmt(r['seconds'], 3)} | - | - | - | - | - | - | - | - | |")
+            f"| {r['name']} | {r['family']} | {fmt(r['seconds'], 3)} | - | - | - | - | - | - | - | - | - | |")
     lines += ["", f"Arguments of each configuration: `{name}.csv`. Plot: `{name}.png`.", ""]
     return "\n".join(lines)
 
@@ -844,6 +846,7 @@ def scaling(tools, configs, o, header, log):
         for r in res:
             rows.append({"kind": kind, "value": value, "name": r["name"], "seconds": r["seconds"],
                          "seconds_min": r["seconds_min"], "seconds_max": r["seconds_max"], "samples": r["samples"],
+                         "cells": r.get("cells", 0),
                          "peak_mb": r["peak_mb"], "error": r["error"]})
 
     scene, _ = read_scene(scene_path)
@@ -869,13 +872,13 @@ def scaling(tools, configs, o, header, log):
               "threads": "threads"}
     for kind in ("image", "volume", "threads"):
         lines += [f"## Frame time against {titles[kind]}", "",
-                  "| " + titles[kind] + " | configuration | frame time (s) | spread (s) | samples | peak MB |",
-                  "| ---: | --- | ---: | ---: | ---: | ---: |"]
+                  "| " + titles[kind] + " | configuration | frame time (s) | spread (s) | samples | cells visited | peak MB |",
+                  "| ---: | --- | ---: | ---: | ---: | ---: | ---: |"]
         for r in rows:
             if r["kind"] == kind:
                 lines.append(f"| {r['value']} | {r['name']} | {fmt(r['seconds'], 3)} | {fmt(r['seconds_min'])}-"
-                             f"{fmt(r['seconds_max'])} | {r['samples'] or '-'} | {fmt(r['peak_mb'], 0)} |"
-                             if not r["error"] else f"| {r['value']} | {r['name']} | failed: {r['error'][:80]} | | | |")
+                             f"{fmt(r['seconds_max'])} | {r['samples'] or '-'} | {r['cells'] or '-'} | {fmt(r['peak_mb'], 0)} |"
+                             if not r["error"] else f"| {r['value']} | {r['name']} | failed: {r['error'][:80]} | | | | |")
         lines += [""]
     fits = []
     for file in sorted(os.listdir(o.out)):
@@ -885,13 +888,15 @@ def scaling(tools, configs, o, header, log):
             if d.get("fit"):
                 fits.append((d["scene"], d["fit"]))
     lines += ["## Constant term of the frame time", "",
-              "Least squares frame time = a + b x samples over all of our configurations of each scene studied "
-              "in this folder (apvRenderVolume prints no cells-visited, so the fit is on samples only).", "",
-              "| scene | a (s) | b (ns / sample) | R² | a / median frame |", "| --- | ---: | ---: | ---: | ---: |"]
+              "Least squares frame time = a + b x samples + c x cells visited over all of our configurations of "
+              "each scene studied in this folder (both counts are printed by apvRenderVolume).", "",
+              "| scene | a (s) | b (ns / sample) | c (ns / cell visited) | R² | a / median frame |",
+              "| --- | ---: | ---: | ---: | ---: | ---: |"]
     for name, f in fits:
-        lines.append(f"| {name} | {f['a']:.3g} | {f['b'] * 1e9:.3g} | {f['r2']:.2f} | {100 * f['share']:.0f}% |")
+        lines.append(f"| {name} | {f['a']:.3g} | {f['b'] * 1e9:.3g} | {f.get('c', 0.0) * 1e9:.3g} | {f['r2']:.2f} | "
+                     f"{100 * f['share']:.0f}% |")
     if not fits:
-        lines.append("| (no scene studied in this folder yet) | | | | |")
+        lines.append("| (no scene studied in this folder yet) | | | | | |")
     lines += ["", "![scaling](scaling.png)", ""]
     write_text(os.path.join(o.out, "scaling.md"), "\n".join(lines))
     write_text(os.path.join(o.out, "scaling.json"), json.dumps({"header": header, "rows": rows}, indent=1))
