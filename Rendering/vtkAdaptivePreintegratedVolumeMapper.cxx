@@ -362,7 +362,7 @@ void vtkAdaptivePreintegratedVolumeMapper::UpdatePatches(vtkImageData* input, vt
   {
     const apv::TransferFunctionTable& tf = impl.TransferFunction;
     impl.Patches->ComputeVisibility(
-      [&tf](double lo, double hi) { return apv::RangeHasOpacity(tf, lo, hi); });
+      [&tf](double lo, double hi) { return tf.RangeHasOpacity(lo, hi); });
     impl.VisibilityValid = true;
   }
 }

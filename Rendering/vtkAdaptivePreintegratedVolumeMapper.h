@@ -123,7 +123,10 @@ public:
   /// each patch's distance to a linear field) times how fast the transfer
   /// function's extinction and emission change over the values it spans.
   /// ToleranceError bounds that error; ToleranceDepth and ToleranceNumber
-  /// still cap the intervals.
+  /// still cap the intervals (ToleranceNumber at most 32 here: each merged
+  /// point is checked against the interval's chord at every merge).
+  /// ToleranceError 0 keeps every extremal point and cuts every curved cell
+  /// into the most parts, 64 (a frame many times slower).
   vtkSetClampMacro(MergeCriterion, int, PAPER_MERGING, ERROR_BOUNDED_MERGING);
   vtkGetMacro(MergeCriterion, int);
   ///@}

@@ -3,6 +3,7 @@
 
 #include "FastMath.h"
 #include "Float4.h"
+#include "LookupWeights.h"
 
 #include <cmath>
 #include <cstring>
@@ -97,30 +98,7 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
   return terminated;
 }
 
-// A scalar prepared for the segments it bounds: TransferFunctionTable's
-// Prepare, inlined.
-struct IndexPoint
-{
-  double X;
-  int K;
-  double F;
-  double Integral;
-};
-
-inline IndexPoint PrepareIndex(const TransferFunctionTable::IndexView& v, double s)
-{
-  double x = v.IndexScale > 0.0 ? (0.5 * s - v.HalfMin) * v.IndexScale : (s > v.Min ? v.Top : 0.0);
-  x = x > 0.0 ? (x < v.Top ? x : v.Top) : 0.0; // NaN ends at 0
-  IndexPoint p;
-  p.X = x;
-  p.K = static_cast<int>(x);
-  p.K = p.K > v.LastBin ? v.LastBin : p.K;
-  p.F = x - p.K;
-  const double t0 = v.Extinctions[p.K];
-  const double t1 = v.Extinctions[p.K + 1];
-  p.Integral = v.Prefix[p.K] + p.F * (t0 + 0.5 * p.F * (t1 - t0));
-  return p;
-}
+using IndexPoint = TransferFunctionTable::IndexPoint;
 
 // The improved depth mode with the fractional index, the default and the
 // hot path: the same segment integral as PreintegrationTable::
@@ -146,7 +124,6 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
   const PreintegrationTable::ChromaView cv = table.GetChromaView();
   const double fixedTolerance = 1e-9 * fixedLength;
   const int n = cv.N;
-  const int last = n - 1;
 
   double c[4] = { acc.RGBA[0], acc.RGBA[1], acc.RGBA[2], acc.RGBA[3] };
   double firstHit = acc.FirstHitDepth;
@@ -155,7 +132,7 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
   const bool joined = Stream && acc.HasFront;
   Sample front = joined ? acc.Front : samples[0];
   bool frontFinite = std::isfinite(front.value);
-  IndexPoint pf = PrepareIndex(iv, front.value);
+  IndexPoint pf = iv.Prepare(front.value);
 
   double blendLength = -1.0;
   const float* slice0 = nullptr;
@@ -167,7 +144,7 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
     const Sample back = samples[k];
     const double length = back.depth - front.depth;
     const bool backFinite = std::isfinite(back.value);
-    const IndexPoint pb = PrepareIndex(iv, back.value);
+    const IndexPoint pb = iv.Prepare(back.value);
     const double frontDepth = front.depth;
     const IndexPoint p0 = pf;
     const bool segment = frontFinite & backFinite & (length > 0.0) & std::isfinite(length);
@@ -179,43 +156,20 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
       continue;
     }
     // The exact mean extinction of the ramp.
-    double tauBar;
-    if (p0.K == pb.K)
-    {
-      const double f = 0.5 * (p0.F + pb.F);
-      tauBar = iv.Extinctions[p0.K] + f * (iv.Extinctions[p0.K + 1] - iv.Extinctions[p0.K]);
-    }
-    else
-    {
-      tauBar = (pb.Integral - p0.Integral) / (pb.X - p0.X);
-    }
+    const double tauBar = iv.MeanExtinction(p0, pb);
     if (!(tauBar > 0.0))
     {
       continue;
     }
-    const double od = length * tauBar;
-    const double alpha =
-      od < 1e-3 ? od * (1.0 - 0.5 * od * (1.0 - od * (1.0 / 3.0))) : 1.0 - ExpNonPositive(-od);
+    const double alpha = OpacityOf(length * tauBar);
 
-    // The four entries and their weights (PreintegrationTable::Weights).
-    int i0 = static_cast<int>(p0.X);
-    i0 = i0 > n - 2 ? n - 2 : i0;
-    const double delta = pb.X - p0.X;
-    int d = static_cast<int>(delta);
-    d -= static_cast<double>(d) > delta ? 1 : 0;
-    const float fi = static_cast<float>(p0.X - i0);
-    const float fd = static_cast<float>(delta - d);
-    auto clampJ = [last](int j) { return j < 0 ? 0 : (j > last ? last : j); };
-    const std::size_t row0 = static_cast<std::size_t>(i0) * n;
-    const std::size_t e0 = row0 + clampJ(i0 + d);
-    const std::size_t e1 = row0 + clampJ(i0 + d + 1);
-    const std::size_t e2 = row0 + n + clampJ(i0 + d + 1);
-    const std::size_t e3 = row0 + n + clampJ(i0 + d + 2);
-    const float wa0 = 1.0f - fi, wb0 = 1.0f - fd;
-    const Float4 q0 = Splat4(wa0 * wb0);
-    const Float4 q1 = Splat4(wa0 * fd);
-    const Float4 q2 = Splat4(fi * wb0);
-    const Float4 q3 = Splat4(fi * fd);
+    // The four entries and their weights.
+    const BilinearEntries w = LookupEntries(n, p0.X, pb.X);
+    const std::size_t e0 = w.Entry[0], e1 = w.Entry[1], e2 = w.Entry[2], e3 = w.Entry[3];
+    const Float4 q0 = Splat4(w.W[0]);
+    const Float4 q1 = Splat4(w.W[1]);
+    const Float4 q2 = Splat4(w.W[2]);
+    const Float4 q3 = Splat4(w.W[3]);
     Float4 sum;
     if (fixedSlice && std::fabs(length - fixedLength) <= fixedTolerance)
     {
@@ -347,34 +301,6 @@ bool Compositor::Run(const Sample* samples, std::size_t count, RayAccumulator& a
       return CompositeFractional<Stream>(table,
         this->FixedLengthSlice.empty() ? nullptr : this->FixedLengthSlice.data(),
         this->Settings.FixedLength, samples, count, acc, threshold);
-    }
-    if (false)
-    {
-      // Segments come in order: the back sample of one is the front of the
-      // next, so each sample is prepared once (kept by its value; NaN never
-      // gets here), and the depth blend is kept while the length repeats.
-      const TransferFunctionTable& tf = table.GetTransferFunction();
-      TransferFunctionTable::IndexPoint kept{}; // read only once keptValue is set
-      double keptValue = std::numeric_limits<double>::quiet_NaN();
-      PreintegrationTable::DepthBlendCache blend;
-      const float* fixedSlice =
-        this->FixedLengthSlice.empty() ? nullptr : this->FixedLengthSlice.data();
-      const double fixed = this->Settings.FixedLength;
-      const double fixedTolerance = 1e-9 * fixed;
-      return CompositeSegments<Stream>(samples, count, acc, threshold,
-        [&](double front, double back, double length, double* out)
-        {
-          const TransferFunctionTable::IndexPoint f = front == keptValue ? kept : tf.Prepare(front);
-          kept = tf.Prepare(back);
-          keptValue = back;
-          const RGBA e = fixedSlice && std::fabs(length - fixed) <= fixedTolerance
-            ? table.LookupBlended(f, kept, length, fixedSlice)
-            : table.LookupPrepared(f, kept, length, blend);
-          out[0] = e[0];
-          out[1] = e[1];
-          out[2] = e[2];
-          out[3] = e[3];
-        });
     }
     return CompositeSegments<Stream>(samples, count, acc, threshold,
       [&table](double front, double back, double length, double* out)

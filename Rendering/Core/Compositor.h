@@ -77,15 +77,21 @@ struct CompositorSettings
 
 /**
  * @class Compositor
- * @brief Composites ordered sample packages (SampleList, one per patch) into
- * a RayAccumulator.
+ * @brief Composites ordered sample packages (SampleList) into a
+ * RayAccumulator.
  *
  * A package's segments are the intervals between consecutive samples; a
  * segment with a non-finite endpoint value or depth, or a non-positive
  * length, is empty (a gap). Packages are composited one after another into
- * the same accumulator in depth order; no segment joins two packages (the
- * exit of one patch is the entry of the next). Holds a reference to the
- * table or transfer function, which must outlive it.
+ * the same accumulator in depth order. Composite() takes packages that
+ * each begin and end on their own (a patch's entry and exit, as
+ * SampleAdaptive and SampleUniform make them): no segment joins two.
+ * CompositeStream() takes a ray's samples in consecutive blocks (as
+ * RaySampler hands them out, where a patch face is a sample only where the
+ * sampling rules put one): the last sample of one block is the front of
+ * the first segment of the next, and the result is that of one Composite()
+ * of all of them, to the bit. Holds a reference to the table or transfer
+ * function, which must outlive it.
  */
 class Compositor
 {

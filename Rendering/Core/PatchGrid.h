@@ -108,13 +108,6 @@ public:
       }
     }
   }
-  /// The value ranges only (the older name of ComputeStatistics).
-  template <typename T>
-  void ComputeRanges(const PatchView<T>& volume)
-  {
-    this->ComputeStatistics(volume);
-  }
-
   const PatchStatistics& GetStatistics(std::size_t patch) const { return this->Statistics[patch]; }
   double GetMinimum(std::size_t patch) const { return this->Statistics[patch].Minimum; }
   double GetMaximum(std::size_t patch) const { return this->Statistics[patch].Maximum; }

@@ -506,11 +506,17 @@ public:
   /// (value vExit), its field within `deviation` of the chord, and the
   /// transfer function's sensitivity over the patch's values `sensitivity`;
   /// the run starts at (tEnter, vEnter) if it has not yet.
+  /// `field(t)`: the value at depth t; at tEnter it is read only when the
+  /// patch starts a stretch (inside one the entry is no sample).
+  template <typename Field>
   void LinearPatch(
-    double tEnter, double vEnter, double tExit, double vExit, double deviation, double sensitivity)
+    double tEnter, double tExit, const Field& field, double deviation, double sensitivity)
   {
-    this->StartRun(tEnter, vEnter);
-    this->Piece(tExit, vExit, 0, false, deviation, sensitivity);
+    if (this->State != Valid)
+    {
+      this->StartRun(tEnter, field(tEnter));
+    }
+    this->Piece(tExit, field(tExit), 0, false, deviation, sensitivity);
   }
 
   /// Ends the run at tExit: flushes the pending end, or marks a gap that
@@ -1223,18 +1229,17 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
   }
   s.InRun = true;
   s.RunExit = tExit;
+  // A patch with no finite value has the empty range: no sensitivity.
+  const double sensitivity = s.ErrorMode && stats.Minimum <= stats.Maximum
+    ? s.Settings.Tolerances.TransferFunction->Sensitivity(stats.Minimum, stats.Maximum)
+    : 0.0;
   if (s.ErrorMode)
   {
-    // A patch with no finite value has the empty range: no sensitivity.
-    s.Error.SetPatchSensitivity(stats.Minimum <= stats.Maximum
-        ? s.Settings.Tolerances.TransferFunction->Sensitivity(stats.Minimum, stats.Maximum)
-        : 0.0);
+    s.Error.SetPatchSensitivity(sensitivity);
   }
   if (s.ErrorMode && !stats.NonFinite && tExit - tEnter <= s.Settings.Tolerances.Depth)
   {
     const double deviation = 2.0 * stats.LinearResidual;
-    const double sensitivity =
-      s.Settings.Tolerances.TransferFunction->Sensitivity(stats.Minimum, stats.Maximum);
     if (deviation * sensitivity <= s.Settings.Tolerances.Error)
     {
       // A nearly linear patch: one piece, its cells not visited.
@@ -1245,7 +1250,7 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
           r.Origin[2] + t * r.Direction[2] };
         return FieldAt(s.Volume, box, p);
       };
-      s.Error.LinearPatch(tEnter, at(tEnter), tExit, at(tExit), deviation, sensitivity);
+      s.Error.LinearPatch(tEnter, tExit, at, deviation, sensitivity);
       s.Error.Flush();
       ++s.Counters.LinearPatches;
       return;

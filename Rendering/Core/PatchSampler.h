@@ -75,7 +75,8 @@ enum class MergeCriterion
   /// transfer function is flat or transparent the field may wiggle at will.
   /// A nearly linear patch is crossed as one piece, without visiting its
   /// cells. Depth still bounds every interval; Number bounds the points
-  /// merged into one interval.
+  /// merged into one interval, and at most 32 are (each is checked against
+  /// the interval's chord at every merge).
   ErrorBound
 };
 

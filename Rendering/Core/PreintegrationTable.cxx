@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "PreintegrationTable.h"
 
-#include "FastMath.h"
 #include "Float4.h"
+#include "LookupWeights.h"
 #include "PreintegrationKernel.h"
 
 #include <algorithm>
@@ -20,14 +20,6 @@ namespace apv
 namespace
 {
 
-// 1 - exp(-x) for an optical depth x >= 0. Below 1e-3 the series (relative
-// error x^3 / 24 < 5e-11, far below float) keeps thin segments exact and
-// is cheaper than expm1; above, 1 - exp(-x) loses at most eps / x.
-inline double OpacityOf(double x)
-{
-  return x < 1e-3 ? x * (1.0 - 0.5 * x * (1.0 - x * (1.0 / 3.0))) : 1.0 - ExpNonPositive(-x);
-}
-
 // The premultiplied RGBA of opacity alpha and the chroma sum (weighted
 // chroma, total weight in lane 3). No weight: no chroma (all the
 // interpolated entries are transparent).
@@ -40,46 +32,6 @@ inline RGBA FromChroma(double alpha, const Float4& sum)
   const double s = alpha / sum[3];
   return { static_cast<float>(s * sum[0]), static_cast<float>(s * sum[1]),
     static_cast<float>(s * sum[2]), static_cast<float>(alpha) };
-}
-
-// The four entries a fractional lookup blends and their weights: bilinear
-// in (front index, back - front), so that a constant segment (xb == xf)
-// only uses diagonal entries and gets exactly the colour interpolated at
-// xf, and the result is continuous in both endpoints. Rows i0 and i0 + 1,
-// back indices i + d and i + d + 1 (clamped). Entries of weight 0 add
-// nothing; transparent ones carry weight 0 in the table.
-struct Bilinear
-{
-  std::size_t Entry[4]; // i n + j
-  float W[4];
-};
-
-Bilinear Weights(int n, double xf, double xb)
-{
-  int i0 = static_cast<int>(xf);
-  i0 = i0 > n - 2 ? n - 2 : i0;
-  // floor(delta) for |delta| <= n - 1 without the libm call: truncation,
-  // one down for negative non-integers.
-  const double delta = xb - xf;
-  int d = static_cast<int>(delta);
-  d -= static_cast<double>(d) > delta ? 1 : 0;
-  const float fi = static_cast<float>(xf - i0);
-  const float fd = static_cast<float>(delta - d);
-  const int last = n - 1;
-  auto clampJ = [last](int j) { return j < 0 ? 0 : (j > last ? last : j); };
-  const std::size_t row0 = static_cast<std::size_t>(i0) * n;
-  const std::size_t row1 = row0 + n;
-  Bilinear b;
-  b.Entry[0] = row0 + clampJ(i0 + d);
-  b.Entry[1] = row0 + clampJ(i0 + d + 1);
-  b.Entry[2] = row1 + clampJ(i0 + d + 1);
-  b.Entry[3] = row1 + clampJ(i0 + d + 2);
-  const float wa0 = 1.0f - fi, wb0 = 1.0f - fd;
-  b.W[0] = wa0 * wb0;
-  b.W[1] = wa0 * fd;
-  b.W[2] = fi * wb0;
-  b.W[3] = fi * fd;
-  return b;
 }
 
 } // namespace
@@ -145,7 +97,7 @@ RGBA PreintegrationTable::LookupPrepared(const TransferFunctionTable::IndexPoint
     cache.W1 = static_cast<float>(cache.Blend.Weight1);
     cache.W0 = 1.0f - cache.W1;
   }
-  const Bilinear w = Weights(this->N, front.X, back.X);
+  const BilinearEntries w = LookupEntries(this->N, front.X, back.X);
   // The two slices' blocks; the four channels are summed as one vector, in
   // the same order as channel by channel.
   Float4 s0 = Splat4(w.W[0]) * Load4(cache.Slice0 + w.Entry[0] * chroma::Line);
@@ -176,24 +128,6 @@ std::vector<float> PreintegrationTable::BlendedSlice(double lengthWorld) const
         Splat4(w1) * Load4(slice1 + e * chroma::Line));
   }
   return out;
-}
-
-//------------------------------------------------------------------------------
-RGBA PreintegrationTable::LookupBlended(const TransferFunctionTable::IndexPoint& front,
-  const TransferFunctionTable::IndexPoint& back, double lengthWorld, const float* slice) const
-{
-  const double tauBar = this->TF.MeanExtinction(front, back);
-  if (!(tauBar > 0.0))
-  {
-    return { 0.0f, 0.0f, 0.0f, 0.0f };
-  }
-  const Bilinear w = Weights(this->N, front.X, back.X);
-  Float4 s = Splat4(w.W[0]) * Load4(slice + w.Entry[0] * 4);
-  for (int k = 1; k < 4; ++k)
-  {
-    s = s + Splat4(w.W[k]) * Load4(slice + w.Entry[k] * 4);
-  }
-  return FromChroma(OpacityOf(lengthWorld * tauBar), s);
 }
 
 //------------------------------------------------------------------------------

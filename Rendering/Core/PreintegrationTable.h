@@ -211,18 +211,10 @@ public:
    */
   std::vector<float> BlendedSlice(double lengthWorld) const;
 
-  /// LookupPrepared for a segment of the length `slice` was blended for
-  /// (BlendedSlice): the same opacity, exactly, and the chroma of the same
-  /// blend up to float rounding.
-  RGBA LookupBlended(const TransferFunctionTable::IndexPoint& front,
-    const TransferFunctionTable::IndexPoint& back, double lengthWorld, const float* slice) const;
-
   /// What the compositor's segment loop needs of a table in the improved
   /// mode with the fractional index: the chroma table's layout.
   struct ChromaView
   {
-    const float* Chroma;     ///< the chroma table
-    std::size_t BlockStride; ///< floats from one block of slices to the next
     std::size_t EntryStride; ///< floats from one entry to the next in a block
     int N;                   ///< entries per axis
     double InvNormalisationLength;
@@ -230,8 +222,7 @@ public:
   };
   ChromaView GetChromaView() const
   {
-    return { this->Chroma.get(), static_cast<std::size_t>(this->N) * this->N * chroma::Line,
-      chroma::Line, this->N, this->InvNormalisationLength, &this->Settings.Quantizer };
+    return { chroma::Line, this->N, this->InvNormalisationLength, &this->Settings.Quantizer };
   }
   /// Slice r's entry (0, 0) in the chroma table.
   const float* GetChromaSlice(int r) const { return this->ChromaSlice(r); }

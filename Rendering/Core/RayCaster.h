@@ -41,15 +41,6 @@ struct RayResult
   std::uint32_t Samples;     ///< sampling points placed along the ray
 };
 
-/// Whether any scalar in [lo, hi] has non-zero opacity under the transfer
-/// function (colour and extinction are piecewise linear between entries, so
-/// the entries bracketing the range decide). Patches for which this is false
-/// are skipped.
-inline bool RangeHasOpacity(const TransferFunctionTable& tf, double lo, double hi)
-{
-  return tf.RangeHasOpacity(lo, hi);
-}
-
 /**
  * @class RayCaster
  * @brief Casts rays through one scene; one per thread (it keeps the

@@ -26,9 +26,11 @@ struct Sample
   double value;
 };
 
-/// The ordered sampling points of one ray inside one patch (the paper's
-/// "package of orderly sampling points", OSPP). Depths are strictly
-/// increasing; the first and last samples are the patch entry and exit.
+/// Ordered sampling points of one ray (the paper's "package of orderly
+/// sampling points", OSPP), depths strictly increasing. Per patch
+/// (SampleAdaptive, SampleUniform) the first and last samples are the patch
+/// entry and exit; a RaySampler's blocks are consecutive pieces of the
+/// whole ray (Compositor::CompositeStream).
 using SampleList = std::vector<Sample>;
 
 /// A ray in the continuous index coordinates of a patch: point (i, j, k) of

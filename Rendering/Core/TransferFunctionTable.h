@@ -183,13 +183,18 @@ public:
    * that departs from a linear ramp by at most delta over a segment of
    * length l then changes the segment's optical depth and emission by at
    * most Sensitivity * delta * l. O(1) (a sparse table of bin maxima). A
-   * degenerate scalar range gives +inf (a step: any departure may cross it).
+   * degenerate scalar range (a constant volume) maps every value to entry 0
+   * or, above it, to entry n-1: a step. Values all on one side of it get 0
+   * (the transfer function does not change over them: a constant field is
+   * one segment), a range across it +inf (any departure may cross it).
    */
   APV_ALWAYS_INLINE double Sensitivity(double lo, double hi) const
   {
     if (this->SensitivityTable.empty())
     {
-      return std::numeric_limits<double>::infinity();
+      const bool below = !(hi > this->Min); // NaN: as the index, at 0
+      const bool above = lo > this->Min;
+      return below || above ? 0.0 : std::numeric_limits<double>::infinity();
     }
     const int bins = this->Size() - 1;
     int first = static_cast<int>(this->FractionalIndex(lo));
@@ -259,28 +264,6 @@ public:
     return this->Extinctions[k] + f * (this->Extinctions[k + 1] - this->Extinctions[k]);
   }
 
-  /// Exact mean of the piecewise-linear extinction over the index interval
-  /// between x0 and x1 (either order), per world unit. O(1).
-  double MeanExtinction(double x0, double x1) const
-  {
-    if (x1 < x0)
-    {
-      std::swap(x0, x1);
-    }
-    int k0, k1;
-    double f0, f1;
-    this->Split(x0, k0, f0);
-    this->Split(x1, k1, f1);
-    if (k0 == k1)
-    {
-      // Same bin: the mean of a linear function is its midpoint value. This
-      // also avoids the cancellation of prefix differences for tiny spans.
-      const double f = 0.5 * (f0 + f1);
-      return this->Extinctions[k0] + f * (this->Extinctions[k0 + 1] - this->Extinctions[k0]);
-    }
-    return (this->IntegralTo(k1, f1) - this->IntegralTo(k0, f0)) / (x1 - x0);
-  }
-
   /// A scalar prepared once for the two segments it bounds along a ray:
   /// its fractional index, bin and offset in the bin, and the integral of the
   /// extinction up to it.
@@ -291,25 +274,63 @@ public:
     double F;
     double Integral;
   };
-  IndexPoint Prepare(double s) const
-  {
-    IndexPoint p;
-    p.X = this->FractionalIndex(s);
-    this->Split(p.X, p.K, p.F);
-    p.Integral = this->IntegralTo(p.K, p.F);
-    return p;
-  }
-  /// MeanExtinction(a.X, b.X) from prepared points, to the bit.
-  double MeanExtinction(const IndexPoint& a, const IndexPoint& b) const
+
+  /**
+   * Exact mean of the piecewise-linear extinction between two prepared
+   * points (either order), per world unit. Within one bin: the midpoint
+   * value. In neighbouring bins: the two pieces integrated locally, never
+   * as a difference of prefix integrals. Those carry a rounding error of
+   * about 1e-16 of the whole table's integral, which divided by a span
+   * that straddles a bin edge by a hair (a near-constant segment whose
+   * value sits on an entry) would be of the order of the extinction itself.
+   * Two or more bins apart the span exceeds one index, so the prefix
+   * difference is accurate to about 1e-16 of the table's integral.
+   */
+  static APV_ALWAYS_INLINE double MeanExtinction(
+    const double* extinctions, const IndexPoint& a, const IndexPoint& b)
   {
     const IndexPoint& lo = b.X < a.X ? b : a;
     const IndexPoint& hi = b.X < a.X ? a : b;
     if (lo.K == hi.K)
     {
       const double f = 0.5 * (lo.F + hi.F);
-      return this->Extinctions[lo.K] + f * (this->Extinctions[lo.K + 1] - this->Extinctions[lo.K]);
+      return extinctions[lo.K] + f * (extinctions[lo.K + 1] - extinctions[lo.K]);
+    }
+    if (hi.K == lo.K + 1)
+    {
+      // 1 - lo.F, hi.F and hi.X - lo.X are exact where it matters (Sterbenz).
+      const double t0 = extinctions[lo.K];
+      const double t1 = extinctions[hi.K];
+      const double t2 = extinctions[hi.K + 1];
+      const double rest = 1.0 - lo.F;
+      const double front = rest * (t1 - 0.5 * rest * (t1 - t0)); // lo.F .. 1 of bin lo.K
+      const double back = hi.F * (t1 + 0.5 * hi.F * (t2 - t1));  // 0 .. hi.F of bin hi.K
+      return (front + back) / (hi.X - lo.X);
     }
     return (hi.Integral - lo.Integral) / (hi.X - lo.X);
+  }
+
+  /// The point at fractional index x (clamped to [0, n-1]).
+  IndexPoint PointAt(double x) const
+  {
+    IndexPoint p;
+    p.X = x > 0.0 ? (x < this->Top ? x : this->Top) : 0.0;
+    this->Split(p.X, p.K, p.F);
+    p.Integral = this->IntegralTo(p.K, p.F);
+    return p;
+  }
+  IndexPoint Prepare(double s) const { return this->PointAt(this->FractionalIndex(s)); }
+
+  /// Exact mean of the piecewise-linear extinction over the index interval
+  /// between x0 and x1 (either order), per world unit. O(1).
+  double MeanExtinction(double x0, double x1) const
+  {
+    return MeanExtinction(this->Extinctions.data(), this->PointAt(x0), this->PointAt(x1));
+  }
+  /// MeanExtinction(a.X, b.X) from prepared points, to the bit.
+  double MeanExtinction(const IndexPoint& a, const IndexPoint& b) const
+  {
+    return MeanExtinction(this->Extinctions.data(), a, b);
   }
 
   /// Exact mean extinction between integer indices i and j (either order).
@@ -322,8 +343,9 @@ public:
     return (this->Prefix[j] - this->Prefix[i]) / static_cast<double>(j - i);
   }
 
-  /// The arrays and constants of FractionalIndex, Split and IntegralTo, for
-  /// loops that inline them (the compositor's segment loop).
+  /// The arrays and constants of Prepare and MeanExtinction, for loops that
+  /// inline them (the compositor's segment loop): the same arithmetic, to
+  /// the bit.
   struct IndexView
   {
     const double* Extinctions; ///< tau_k, n entries
@@ -333,6 +355,26 @@ public:
     double Min;
     double Top;  ///< n - 1
     int LastBin; ///< n - 2
+
+    APV_ALWAYS_INLINE IndexPoint Prepare(double s) const
+    {
+      double x = this->IndexScale > 0.0 ? (0.5 * s - this->HalfMin) * this->IndexScale
+                                        : (s > this->Min ? this->Top : 0.0);
+      x = x > 0.0 ? (x < this->Top ? x : this->Top) : 0.0; // NaN ends at 0
+      IndexPoint p;
+      p.X = x;
+      p.K = static_cast<int>(x);
+      p.K = p.K > this->LastBin ? this->LastBin : p.K;
+      p.F = x - p.K;
+      const double t0 = this->Extinctions[p.K];
+      const double t1 = this->Extinctions[p.K + 1];
+      p.Integral = this->Prefix[p.K] + p.F * (t0 + 0.5 * p.F * (t1 - t0));
+      return p;
+    }
+    APV_ALWAYS_INLINE double MeanExtinction(const IndexPoint& a, const IndexPoint& b) const
+    {
+      return TransferFunctionTable::MeanExtinction(this->Extinctions, a, b);
+    }
   };
   IndexView GetIndexView() const
   {

@@ -320,6 +320,45 @@ TEST(Compositor, HugeRangesAndTinySegmentsStayFinite)
   }
 }
 
+// A near-constant segment whose value sits on an entry, its ends a hair to
+// either side: its mean extinction is the entry's, not a difference of two
+// large prefix integrals divided by 2e-11 (which was off by more than the
+// extinction itself when the entries below are nearly opaque).
+TEST(Compositor, ASegmentStraddlingAnEntryByAHairKeepsItsExtinction)
+{
+  const int n = 256;
+  std::vector<double> opacities(n, 0.999999); // prefix integrals near 2700
+  for (int k = 198; k <= 202; ++k)
+  {
+    opacities[k] = 0.01;
+  }
+  const TransferFunctionTable tf(
+    std::vector<std::array<double, 3>>(n, { 1.0, 0.5, 0.25 }), opacities, 0.0, 255.0, 1.0);
+  const double tau = tf.Extinction(200);
+  for (double hair : { 1e-13, 1e-11, 1e-9 })
+  {
+    // The transfer function's own mean over the index interval.
+    EXPECT_NEAR(tf.MeanExtinction(200.0 - hair, 200.0 + hair), tau, 1e-12) << hair;
+    EXPECT_NEAR(tf.MeanExtinction(tf.Prepare(200.0 + hair), tf.Prepare(200.0 - hair)), tau, 1e-12);
+  }
+  Rig rig(tf, 100.0);
+  const double length = 40.0;
+  const double alpha = -std::expm1(-tau * length);
+  for (const Compositor& compositor : rig.Compositors)
+  {
+    for (double hair : { 1e-13, 1e-11, 1e-9 })
+    {
+      for (double sign : { 1.0, -1.0 })
+      {
+        RayAccumulator acc;
+        compositor.Composite(
+          SampleList{ { 1.0, 200.0 - sign * hair }, { 1.0 + length, 200.0 + sign * hair } }, acc);
+        EXPECT_NEAR(acc.RGBA[3], alpha, 2e-6) << "hair " << hair << " sign " << sign;
+      }
+    }
+  }
+}
+
 TEST(Compositor, FirstHitIsTheFrontOfTheFirstNonTransparentSegment)
 {
   // Entries 0..3 transparent, 4..7 not: the value crosses 4/7 at depth 2.

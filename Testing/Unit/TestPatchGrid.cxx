@@ -233,7 +233,7 @@ TEST(PatchGrid, RangesIgnoreNonFiniteValuesAndMarkVisibility)
   values[0] = std::numeric_limits<float>::quiet_NaN();
   values[124] = 7.0f; // point (4,4,4): only in the last patch
   apv::PatchGrid grid(cells, 2);
-  grid.ComputeRanges(apv::PatchView<float>{ values.data(), { 1, 5, 25 }, cells });
+  grid.ComputeStatistics(apv::PatchView<float>{ values.data(), { 1, 5, 25 }, cells });
   EXPECT_EQ(grid.GetMinimum(0), 1.0);
   EXPECT_EQ(grid.GetMaximum(0), 1.0);
   EXPECT_EQ(grid.GetMaximum(grid.Index(1, 1, 1)), 7.0);

@@ -806,7 +806,12 @@ TEST(TransferFunctionTable, SensitivityMatchesAScanOfTheBins)
         << "table " << table << " [" << a << ", " << b << "]";
     }
   }
-  // A degenerate range: a step whose steepness is unbounded.
+  // A degenerate range (a constant volume): a step at the value whose
+  // steepness is unbounded across it, and nothing changes to either side.
   const TransferFunctionTable step({ { 1, 1, 1 }, { 1, 1, 1 } }, { 0.0, 0.5 }, 1.0, 1.0);
   EXPECT_TRUE(std::isinf(step.Sensitivity(0.0, 2.0)));
+  EXPECT_TRUE(std::isinf(step.Sensitivity(0.5, 1.5)));
+  EXPECT_EQ(step.Sensitivity(1.0, 1.0), 0.0); // the constant field itself
+  EXPECT_EQ(step.Sensitivity(0.0, 1.0), 0.0);
+  EXPECT_EQ(step.Sensitivity(1.5, 2.0), 0.0);
 }

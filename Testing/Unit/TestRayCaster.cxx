@@ -43,11 +43,11 @@ Volume Constant(std::array<int, 3> cells, float value)
 
 apv::RayResult Trace(const Volume& volume, const apv::TransferFunctionTable& tf,
   apv::SamplingMethod method, double termination, int patchSize, const apv::IndexRay& ray,
-  double length)
+  double length, apv::AdaptiveTolerances tolerances = { 4.0, 8, 1.0 / 64 })
 {
   apv::PatchGrid patches(volume.Cells, patchSize);
-  patches.ComputeRanges(volume.View());
-  patches.ComputeVisibility([&](double lo, double hi) { return apv::RangeHasOpacity(tf, lo, hi); });
+  patches.ComputeStatistics(volume.View());
+  patches.ComputeVisibility([&](double lo, double hi) { return tf.RangeHasOpacity(lo, hi); });
   apv::PreintegrationSettings settings;
   settings.NormalisationLength = 100.0;
   apv::PreintegrationTable table;
@@ -58,28 +58,28 @@ apv::RayResult Trace(const Volume& volume, const apv::TransferFunctionTable& tf,
   apv::RaySettings raySettings;
   raySettings.Sampling = method;
   raySettings.Step = 0.5;
-  raySettings.Tolerances = { 4.0, 8, 1.0 / 64 };
+  raySettings.Tolerances = tolerances;
   const apv::VolumeScene<float> scene{ volume.View(), &patches, &compositor, raySettings };
   apv::RayCaster<float> caster(scene);
   return caster.Trace(ray, 0.0, length);
 }
 }
 
-TEST(RayCaster, RangeHasOpacityLooksAtTheBracketingEntries)
+TEST(TransferFunctionTable, RangeHasOpacityLooksAtTheBracketingEntries)
 {
   const apv::TransferFunctionTable tf = StepTF(0.5, 0.3, 1.0);
-  EXPECT_FALSE(apv::RangeHasOpacity(tf, 0.0, 0.4));
-  EXPECT_TRUE(apv::RangeHasOpacity(tf, 0.4, 0.6));
-  EXPECT_TRUE(apv::RangeHasOpacity(tf, 0.9, 1.0));
+  EXPECT_FALSE(tf.RangeHasOpacity(0.0, 0.4));
+  EXPECT_TRUE(tf.RangeHasOpacity(0.4, 0.6));
+  EXPECT_TRUE(tf.RangeHasOpacity(0.9, 1.0));
   // Just below the first opaque entry: the piecewise-linear extinction is
   // already non-zero between the last transparent and the first opaque entry.
-  EXPECT_TRUE(apv::RangeHasOpacity(tf, 0.5, 0.505));
+  EXPECT_TRUE(tf.RangeHasOpacity(0.5, 0.505));
 }
 
 // The O(1) query (prefix counts of opaque entries) against a scan of the
 // bracketing entries, on random tables with runs of zero opacity, for ranges
 // inside, across and outside the scalar range.
-TEST(RayCaster, RangeHasOpacityMatchesAScanOfTheEntries)
+TEST(TransferFunctionTable, RangeHasOpacityMatchesAScanOfTheEntries)
 {
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -127,6 +127,30 @@ TEST(RayCaster, ConstantMediumMatchesTheAnalyticOpacityForBothSamplers)
     EXPECT_NEAR(r.FirstHitDepth, 5.0, 1e-9);
     EXPECT_GT(r.Samples, 0u);
   }
+}
+
+// A constant volume: the data range, and so the transfer function's, is one
+// value. Error-bounded merging must see a field that does not change (no
+// 0 x inf = NaN that made every cell a sample): only ToleranceDepth cuts
+// the ray.
+TEST(RayCaster, AConstantVolumeIsFewSamplesUnderErrorBoundedMerging)
+{
+  const int n = 64;
+  const apv::TransferFunctionTable tf(std::vector<std::array<double, 3>>(n, { 0.8, 0.6, 0.4 }),
+    std::vector<double>(n, 0.2), 0.75, 0.75, 2.0);
+  const Volume volume = Constant({ 20, 12, 30 }, 0.75f);
+  const apv::IndexRay ray{ { 10.3, 6.1, -5.0 }, { 0.0, 0.0, 1.0 } };
+  apv::AdaptiveTolerances tolerances{ 4.0, 8, 1.0 / 64 };
+  tolerances.TransferFunction = &tf;
+  tolerances.Criterion = apv::MergeCriterion::ErrorBound;
+  tolerances.Error = 1e-4;
+  const apv::RayResult r =
+    Trace(volume, tf, apv::SamplingMethod::Adaptive, 2.0, 8, ray, 100.0, tolerances);
+  const double tau = -std::log(1.0 - 0.2) / 2.0;
+  EXPECT_NEAR(r.RGBA[3], 1.0 - std::exp(-tau * 30.0), 1e-5);
+  // 30 units long, intervals of at most 4: 8 intervals, 9 samples.
+  EXPECT_LE(r.Samples, 9u);
+  EXPECT_GT(r.Samples, 1u);
 }
 
 TEST(RayCaster, TransparentPatchesAreNotSampled)
