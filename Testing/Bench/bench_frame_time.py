@@ -110,9 +110,15 @@ def main():
         for s in (0.25, 1.0, 2.0):
             configs.append((f"apv-uniform-{s}", ["--sampling", "uniform", "--sample-distance", str(s * o.voxel)]))
         for r in (1 / 256, 1 / 16, 1 / 4):
-            configs.append((f"apv-adaptive-range-{r:.4f}", ["--sampling", "adaptive", "--tolerance-range", str(r)]))
+            # ToleranceRange is the paper merging's tolerance (the default
+            # merging is error-bounded and ignores it).
+            configs.append((f"apv-adaptive-paper-range-{r:.4f}", ["--sampling", "adaptive", "--merging", "paper",
+                                                                 "--tolerance-range", str(r)]))
+        for e in (1e-2, 1e-3):
+            configs.append((f"apv-adaptive-error-{e:g}", ["--sampling", "adaptive", "--tolerance-error", str(e)]))
         configs.append(("apv-adaptive-quantized-lookup", ["--sampling", "adaptive", "--fractional-lookup", "0"]))
-        configs.append(("apv-adaptive-paper-merging", ["--sampling", "adaptive", "--merge-transparent", "0"]))
+        configs.append(("apv-adaptive-paper-merging", ["--sampling", "adaptive", "--merging", "paper",
+                                                       "--merge-transparent", "0"]))
         configs.append(("apv-adaptive-paper-table", ["--sampling", "adaptive", "--quantization", "paper",
                                                     "--preintegration", "paper"]))
         configs.append(("apv-uniform-0.5-post-classification", ["--sampling", "uniform", "--sample-distance", str(step),

@@ -54,7 +54,7 @@ TOLERANCE_RANGES = ["1/16", "1/64", "1/256"]
 VTK_STEPS = ["2", "1", "1/2", "1/4"]  # voxels: fixed point and GPU
 # q, at the adaptive default: uniform steps of one length read a slice
 # pre-blended at that length, so only adaptive sampling uses the depth axis.
-DEPTH_SLICES = [8, 16, 32, 64]
+DEPTH_SLICES = [8, 16, 32, 64, 128]
 TABLE_SIZES = [128, 256, 512]  # n, at uniform 1/2 voxel
 PAPER_TABLE = ["--preintegration", "paper", "--quantization", "paper"]
 
