@@ -278,36 +278,39 @@ public:
   /**
    * Exact mean of the piecewise-linear extinction between two prepared
    * points (either order), per world unit. Within one bin: the midpoint
-   * value. In neighbouring bins: the two pieces integrated locally, never
-   * as a difference of prefix integrals. Those carry a rounding error of
-   * about 1e-16 of the whole table's integral, which divided by a span
-   * that straddles a bin edge by a hair (a near-constant segment whose
-   * value sits on an entry) would be of the order of the extinction itself.
-   * Two or more bins apart the span exceeds one index, so the prefix
-   * difference is accurate to about 1e-16 of the table's integral.
+   * value. Otherwise the difference of the prefix integrals over the span,
+   * whose rounding (about eps of the integral up to the upper point, at
+   * most eps n tau_max) divided by the span is below 3e-11 tau_max for
+   * spans of 1e-3 index units or more at n = 256. A shorter span that
+   * crosses a bin edge (a near-constant segment whose value sits on an
+   * entry) would turn it into an error of the order of the extinction
+   * itself: there the two pieces on either side of the edge are integrated
+   * locally, with no prefix.
    */
   static APV_ALWAYS_INLINE double MeanExtinction(
     const double* extinctions, const IndexPoint& a, const IndexPoint& b)
   {
-    const IndexPoint& lo = b.X < a.X ? b : a;
-    const IndexPoint& hi = b.X < a.X ? a : b;
-    if (lo.K == hi.K)
+    if (a.K == b.K)
     {
-      const double f = 0.5 * (lo.F + hi.F);
-      return extinctions[lo.K] + f * (extinctions[lo.K + 1] - extinctions[lo.K]);
+      const double f = 0.5 * (a.F + b.F);
+      return extinctions[a.K] + f * (extinctions[a.K + 1] - extinctions[a.K]);
     }
-    if (hi.K == lo.K + 1)
+    const double span = b.X - a.X;
+    if (std::fabs(span) < 1e-3)
     {
-      // 1 - lo.F, hi.F and hi.X - lo.X are exact where it matters (Sterbenz).
+      // Neighbouring bins. 1 - lo.F, hi.F and the span are exact here
+      // (Sterbenz).
+      const IndexPoint& lo = span < 0.0 ? b : a;
+      const IndexPoint& hi = span < 0.0 ? a : b;
       const double t0 = extinctions[lo.K];
       const double t1 = extinctions[hi.K];
       const double t2 = extinctions[hi.K + 1];
       const double rest = 1.0 - lo.F;
       const double front = rest * (t1 - 0.5 * rest * (t1 - t0)); // lo.F .. 1 of bin lo.K
       const double back = hi.F * (t1 + 0.5 * hi.F * (t2 - t1));  // 0 .. hi.F of bin hi.K
-      return (front + back) / (hi.X - lo.X);
+      return (front + back) / std::fabs(span);
     }
-    return (hi.Integral - lo.Integral) / (hi.X - lo.X);
+    return (b.Integral - a.Integral) / span;
   }
 
   /// The point at fractional index x (clamped to [0, n-1]).
