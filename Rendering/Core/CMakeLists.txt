@@ -10,6 +10,7 @@ add_library(apv_rendering_core STATIC
   PreintegrationKernelBaseline.cxx
   Compositor.cxx
   RayCaster.cxx
+  DistributedFrame.cxx
 )
 target_include_directories(apv_rendering_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)

@@ -129,6 +129,13 @@ public:
     return this->Visible.empty() || this->Visible[patch] != 0;
   }
 
+  /// Marks the faces x[a] = cells[a] that this grid's volume shares with a
+  /// neighbouring block (one of several blocks of a larger volume). A ray
+  /// that runs inside such a face belongs to the neighbour, whose lower
+  /// face it is, so that it is sampled once: the box is half-open there.
+  void SetSharedUpperFaces(const std::array<bool, 3>& shared) { this->SharedUpper = shared; }
+  const std::array<bool, 3>& GetSharedUpperFaces() const { return this->SharedUpper; }
+
   /// Visits the patches the ray crosses within [tMin, tMax] (clipped to the
   /// volume's box [0, cells]), front to back, calling visit(patchIndex,
   /// box, tEnter, tExit); the visit returns false to stop the walk (early
@@ -139,6 +146,13 @@ public:
     const std::array<double, 3> lo = { 0.0, 0.0, 0.0 };
     const std::array<double, 3> hi = { double(this->Cells[0]), double(this->Cells[1]),
       double(this->Cells[2]) };
+    for (int a = 0; a < 3; ++a)
+    {
+      if (this->SharedUpper[a] && ray.Step[a] == 0 && !(ray.Origin[a] < hi[a]))
+      {
+        return;
+      }
+    }
     if (!ClipToBox(ray, lo, hi, tMin, tMax))
     {
       return;
@@ -227,6 +241,7 @@ private:
   std::array<int, 3> Counts;
   std::vector<PatchStatistics> Statistics;
   std::vector<std::uint8_t> Visible;
+  std::array<bool, 3> SharedUpper = { false, false, false };
 };
 
 } // namespace apv

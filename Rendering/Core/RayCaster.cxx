@@ -16,49 +16,18 @@ RayResult RayCaster<T>::Trace(const IndexRay& ray, double tMin, double tMax)
 {
   RayAccumulator acc;
   std::uint32_t samples = 0;
-  RayAxes axes;
-  if (PrepareRay(ray, axes))
-  {
-    const Compositor& compositor = *this->Scene.Composite;
-    const PatchGrid& patches = *this->Scene.Patches;
-    this->Sampler.BeginRay(axes);
-    // Hands the samples gathered since the last call to the compositor;
-    // true when the ray is opaque.
-    auto composite = [&]()
+  const Compositor& compositor = *this->Scene.Composite;
+  this->SampleRay(ray, tMin, tMax,
+    [&](const Sample* block, std::size_t count, bool endOfRun)
     {
-      samples += static_cast<std::uint32_t>(this->Package.size());
-      const bool opaque =
-        compositor.CompositeStream(this->Package.data(), this->Package.size(), acc);
-      this->Package.clear();
-      return opaque;
-    };
-    this->Package.clear();
-    bool opaque = false;
-    patches.Walk(axes, tMin, tMax,
-      [&](std::size_t index, const PatchBox& box, double tEnter, double tExit)
+      samples += static_cast<std::uint32_t>(count);
+      const bool opaque = compositor.CompositeStream(block, count, acc);
+      if (endOfRun)
       {
-        if (!patches.IsVisible(index))
-        {
-          // A fully transparent patch: nothing to sample. It ends the run
-          // of visible patches before it.
-          if (this->Sampler.InRun())
-          {
-            this->Sampler.EndRun();
-            opaque = composite();
-            Compositor::EndStream(acc);
-          }
-          return !opaque;
-        }
-        this->Sampler.SamplePatch(index, box, tEnter, tExit);
-        opaque = composite();
-        return !opaque;
-      });
-    if (!opaque && this->Sampler.InRun())
-    {
-      this->Sampler.EndRun();
-      composite();
-    }
-  }
+        Compositor::EndStream(acc);
+      }
+      return opaque;
+    });
   return { { static_cast<float>(acc.RGBA[0]), static_cast<float>(acc.RGBA[1]),
              static_cast<float>(acc.RGBA[2]), static_cast<float>(acc.RGBA[3]) },
     acc.FirstHitDepth, samples };

@@ -15,6 +15,7 @@
 #include "Compositor.h"
 #include "PatchGrid.h"
 #include "PatchSampler.h"
+#include "RayGeometry.h"
 #include "Sample.h"
 
 #include <array>
@@ -54,8 +55,23 @@ public:
   explicit RayCaster(const VolumeScene<T>& scene);
 
   /// Casts `ray` (in the volume's index space, t in world units) over
-  /// [tMin, tMax].
+  /// [tMin, tMax]: SampleRay, each piece composited as it comes, so that
+  /// sampling stops once the ray is opaque.
   RayResult Trace(const IndexRay& ray, double tMin, double tMax);
+
+  /**
+   * The sampling half of Trace, for a caller that composites elsewhere (a
+   * distributed frame sends the packages to the process that owns the
+   * pixel). Calls emit(samples, count, endOfRun) with the samples of each
+   * visible patch as the walk reaches it; endOfRun is true on the last call
+   * of a run of consecutive visible patches, which is then one ordered
+   * package (the paper's OSPP, its entry first and its exit last). A call
+   * with endOfRun may carry no sample: a run closed by a transparent patch
+   * gets its exit sample from the next call or from none. emit returns true
+   * to stop the walk (the ray is opaque).
+   */
+  template <typename Emit>
+  void SampleRay(const IndexRay& ray, double tMin, double tMax, Emit&& emit);
 
   /// What the sampler did over the rays cast so far.
   const SamplerCounters& GetCounters() const { return this->Sampler.GetCounters(); }
@@ -65,6 +81,51 @@ private:
   SampleList Package;
   RaySampler<T> Sampler;
 };
+
+template <typename T>
+template <typename Emit>
+void RayCaster<T>::SampleRay(const IndexRay& ray, double tMin, double tMax, Emit&& emit)
+{
+  RayAxes axes;
+  if (!PrepareRay(ray, axes))
+  {
+    return;
+  }
+  const PatchGrid& patches = *this->Scene.Patches;
+  this->Sampler.BeginRay(axes);
+  // Hands the samples gathered since the last call on; true to stop.
+  auto flush = [&](bool endOfRun)
+  {
+    const bool stop = emit(this->Package.data(), this->Package.size(), endOfRun);
+    this->Package.clear();
+    return stop;
+  };
+  this->Package.clear();
+  bool stop = false;
+  patches.Walk(axes, tMin, tMax,
+    [&](std::size_t index, const PatchBox& box, double tEnter, double tExit)
+    {
+      if (!patches.IsVisible(index))
+      {
+        // A fully transparent patch: nothing to sample. It ends the run of
+        // visible patches before it.
+        if (this->Sampler.InRun())
+        {
+          this->Sampler.EndRun();
+          stop = flush(true);
+        }
+        return !stop;
+      }
+      this->Sampler.SamplePatch(index, box, tEnter, tExit);
+      stop = flush(false);
+      return !stop;
+    });
+  if (!stop && this->Sampler.InRun())
+  {
+    this->Sampler.EndRun();
+    flush(true);
+  }
+}
 
 #define apv_RayCaster_EXTERN(T) extern template class RayCaster<T>
 apv_RayCaster_EXTERN(char);

@@ -9,6 +9,7 @@ add_executable(apvCoreTests
   TestCompositor.cxx
   TestPatchGrid.cxx
   TestRayCaster.cxx
+  TestDistributedFrame.cxx
 )
 target_link_libraries(apvCoreTests PRIVATE apv_rendering_core GTest::gtest_main apv_core_warnings)
 gtest_discover_tests(apvCoreTests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,189 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @file DistributedFrame.h
+ * @brief One sort-last frame over several processes (ALGORITHM.md section
+ * 1): each process samples the blocks of the volume it holds, the ordered
+ * sample packages (OSPPs) travel to the owners of their pixels' tiles in
+ * one all-to-all exchange, each owner sorts a ray's packages by depth and
+ * composites them front to back, and the root gathers the tiles.
+ *
+ * A package is one run of consecutive visible patches of one block along
+ * one ray: its entry and exit are samples, so every composited segment lies
+ * inside one block, and the image does not depend on which process holds
+ * which block. The blocks' faces are sampled where a single-process render
+ * of the whole volume would run straight through (ALGORITHM.md section 1,
+ * note), so the two differ by the sampler's own discretisation error, not
+ * by rounding.
+ *
+ * Two ways to send a package:
+ * - Samples: the samples themselves (16 bytes each); the owner composites
+ *   them through the table, and stops at early ray termination.
+ * - Fragments: the package composited where it was sampled, into one
+ *   premultiplied RGBA fragment with its entry depth (40 bytes); exact by
+ *   associativity of front-to-back compositing, up to rounding.
+ *
+ * The byte layout of the messages is the host's (all processes of a frame
+ * run the same build on the same architecture).
+ *
+ * This header belongs to the VTK-free core: plain C++ only.
+ */
+#ifndef apv_DistributedFrame_h
+#define apv_DistributedFrame_h
+
+#include "CameraRays.h"
+#include "Compositor.h"
+#include "PatchGrid.h"
+#include "PatchSampler.h"
+#include "Sample.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace apv
+{
+
+/// One block of the volume held by this process.
+template <typename T>
+struct VolumeBlock
+{
+  /// Its points: point (0, 0, 0) of the view is point Offset of the whole
+  /// volume. Neighbouring blocks share their boundary point layer.
+  PatchView<T> Points;
+  std::array<int, 3> Offset;
+  /// Its patches (over Points.cells), with statistics and visibility;
+  /// SetSharedUpperFaces marks the faces it shares with a neighbour.
+  const PatchGrid* Patches;
+};
+
+enum class PackageMode
+{
+  Samples,  ///< send the ordered samples; composite at the tile owner
+  Fragments ///< composite each package where it is sampled; send one fragment
+};
+
+/// What a frame did on this process.
+struct FrameStatistics
+{
+  double SamplingSeconds = 0.0;
+  double ExchangeSeconds = 0.0;
+  double CompositingSeconds = 0.0;
+  double GatherSeconds = 0.0;
+  /// Samples placed in this process's blocks.
+  std::uint64_t Samples = 0;
+  /// Packages sent, and their bytes, to every process (this one included).
+  std::uint64_t Packages = 0;
+  std::uint64_t BytesSent = 0;
+  /// Bytes of composited tiles sent to the root.
+  std::uint64_t GatherBytes = 0;
+};
+
+/// The communication of a frame: MPI in the VTK adapter, memory in tests.
+class FrameCommunicator
+{
+public:
+  virtual ~FrameCommunicator() = default;
+  virtual int GetRank() const = 0;
+  virtual int GetSize() const = 0;
+  /// Collective: outgoing[r] goes to rank r; returns what each rank sent
+  /// to this one.
+  virtual std::vector<std::vector<std::uint8_t>> AllToAll(
+    const std::vector<std::vector<std::uint8_t>>& outgoing) = 0;
+  /// Collective: every rank's bytes, on rank 0 (an empty list elsewhere).
+  virtual std::vector<std::vector<std::uint8_t>> GatherToRoot(
+    const std::vector<std::uint8_t>& bytes) = 0;
+};
+
+/// Runs body(first, last) over sub-ranges of [0, count), in parallel or
+/// not; every index exactly once.
+using ParallelFor =
+  std::function<void(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body)>;
+
+/// The same loop, on the calling thread.
+void SerialFor(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body);
+
+/// A frame's image: premultiplied RGBA, first-hit depth (+inf where none)
+/// and samples per pixel, rows bottom to top.
+struct FrameImage
+{
+  int Width = 0;
+  int Height = 0;
+  std::vector<float> RGBA;
+  std::vector<float> Depth;
+  std::vector<std::uint32_t> SampleCount;
+  void Reset(int width, int height);
+};
+
+/**
+ * @class DistributedFrame
+ * @brief The three phases of a frame, each callable on its own (tests run
+ * several ranks in one process by passing the messages themselves), and
+ * Render, which runs them with a FrameCommunicator.
+ */
+class DistributedFrame
+{
+public:
+  /// `rays` are the view's, in the whole volume's index space; `area` the
+  /// pixels the whole volume can cover (the same on every rank), cut into
+  /// tiles of `tileSize`. The compositor (and what it refers to) must
+  /// outlive the frame.
+  DistributedFrame(const CameraRays& rays, const PixelRect& area, int tileSize,
+    const RaySettings& settings, const Compositor& compositor, PackageMode mode,
+    ParallelFor parallel = SerialFor);
+
+  const TileGrid& GetTiles() const { return this->Tiles; }
+
+  /// Phase 1: samples the rays through `blocks`. Returns the messages for
+  /// each of `ranks` processes (the owners of the pixels' tiles).
+  template <typename T>
+  std::vector<std::vector<std::uint8_t>> SampleBlocks(
+    const std::vector<VolumeBlock<T>>& blocks, int ranks, FrameStatistics& stats) const;
+
+  /// Phase 2: composites the packages that every rank sent to `rank`, front
+  /// to back per ray. Returns its tiles' pixels, as a message to the root.
+  std::vector<std::uint8_t> CompositeTiles(
+    const std::vector<std::vector<std::uint8_t>>& incoming, int rank, int ranks) const;
+
+  /// Phase 3, on the root: writes the tiles of every rank into `image`
+  /// (reset to the view's size; pixels outside every tile stay empty).
+  void Assemble(const std::vector<std::vector<std::uint8_t>>& tiles, FrameImage& image) const;
+
+  /// All three through `comm`. `image` is filled on rank 0 only.
+  template <typename T>
+  FrameStatistics Render(
+    const std::vector<VolumeBlock<T>>& blocks, FrameCommunicator& comm, FrameImage& image) const;
+
+private:
+  CameraRays Rays;
+  TileGrid Tiles;
+  RaySettings Settings;
+  const Compositor* Composite;
+  PackageMode Mode;
+  ParallelFor Parallel;
+};
+
+#define apv_DistributedFrame_EXTERN(T)                                                             \
+  extern template std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks<T>(        \
+    const std::vector<VolumeBlock<T>>&, int, FrameStatistics&) const;                              \
+  extern template FrameStatistics DistributedFrame::Render<T>(                                     \
+    const std::vector<VolumeBlock<T>>&, FrameCommunicator&, FrameImage&) const
+apv_DistributedFrame_EXTERN(char);
+apv_DistributedFrame_EXTERN(signed char);
+apv_DistributedFrame_EXTERN(unsigned char);
+apv_DistributedFrame_EXTERN(short);
+apv_DistributedFrame_EXTERN(unsigned short);
+apv_DistributedFrame_EXTERN(int);
+apv_DistributedFrame_EXTERN(unsigned int);
+apv_DistributedFrame_EXTERN(long);
+apv_DistributedFrame_EXTERN(unsigned long);
+apv_DistributedFrame_EXTERN(long long);
+apv_DistributedFrame_EXTERN(unsigned long long);
+apv_DistributedFrame_EXTERN(float);
+apv_DistributedFrame_EXTERN(double);
+#undef apv_DistributedFrame_EXTERN
+
+} // namespace apv
+
+#endif

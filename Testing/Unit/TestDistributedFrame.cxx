@@ -1,0 +1,540 @@
+// A distributed frame, with its ranks simulated in one process: the
+// messages of each phase are handed from rank to rank by the test.
+#include "DistributedFrame.h"
+#include "RayCaster.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace
+{
+
+// A smooth field with structure at several scales, over `points` points.
+struct Volume
+{
+  std::array<int, 3> Points;
+  std::vector<float> Values;
+  std::array<std::ptrdiff_t, 3> Strides() const
+  {
+    return { 1, this->Points[0], std::ptrdiff_t(this->Points[0]) * this->Points[1] };
+  }
+  std::array<int, 3> Cells() const
+  {
+    return { this->Points[0] - 1, this->Points[1] - 1, this->Points[2] - 1 };
+  }
+  apv::PatchView<float> View() const
+  {
+    return { this->Values.data(), this->Strides(), this->Cells() };
+  }
+};
+
+Volume Waves(std::array<int, 3> points)
+{
+  Volume v{ points, {} };
+  v.Values.resize(std::size_t(points[0]) * points[1] * points[2]);
+  std::size_t n = 0;
+  for (int k = 0; k < points[2]; ++k)
+  {
+    for (int j = 0; j < points[1]; ++j)
+    {
+      for (int i = 0; i < points[0]; ++i)
+      {
+        v.Values[n++] = static_cast<float>(0.5 +
+          0.25 * std::sin(0.37 * i + 0.11 * j) * std::cos(0.23 * k - 0.19 * i) +
+          0.2 * std::sin(0.05 * (i + 2 * j + 3 * k)));
+      }
+    }
+  }
+  return v;
+}
+
+// A block is a copy of its points, as a process that read it would hold.
+struct Block
+{
+  std::array<int, 3> Offset;
+  Volume Points;
+  std::unique_ptr<apv::PatchGrid> Patches;
+};
+
+// Cuts the volume at the given planes (point indices, both ends included)
+// per axis; neighbouring blocks share the point layer of their face.
+std::vector<Block> Cut(const Volume& whole, const std::array<std::vector<int>, 3>& planes,
+  int patchSize, const apv::TransferFunctionTable& tf)
+{
+  std::vector<Block> blocks;
+  for (std::size_t bk = 0; bk + 1 < planes[2].size(); ++bk)
+  {
+    for (std::size_t bj = 0; bj + 1 < planes[1].size(); ++bj)
+    {
+      for (std::size_t bi = 0; bi + 1 < planes[0].size(); ++bi)
+      {
+        Block b;
+        const std::array<std::size_t, 3> index = { bi, bj, bk };
+        std::array<int, 3> points;
+        std::array<bool, 3> shared;
+        for (int a = 0; a < 3; ++a)
+        {
+          b.Offset[a] = planes[a][index[a]];
+          points[a] = planes[a][index[a] + 1] - b.Offset[a] + 1;
+          shared[a] = index[a] + 2 < planes[a].size();
+        }
+        b.Points.Points = points;
+        for (int k = 0; k < points[2]; ++k)
+        {
+          for (int j = 0; j < points[1]; ++j)
+          {
+            for (int i = 0; i < points[0]; ++i)
+            {
+              b.Points.Values.push_back(
+                whole.Values[(std::size_t(k + b.Offset[2]) * whole.Points[1] + (j + b.Offset[1])) *
+                    whole.Points[0] +
+                  (i + b.Offset[0])]);
+            }
+          }
+        }
+        b.Patches.reset(new apv::PatchGrid(b.Points.Cells(), patchSize));
+        b.Patches->ComputeStatistics(b.Points.View());
+        b.Patches->ComputeVisibility(
+          [&tf](double lo, double hi) { return tf.RangeHasOpacity(lo, hi); });
+        b.Patches->SetSharedUpperFaces(shared);
+        blocks.push_back(std::move(b));
+      }
+    }
+  }
+  return blocks;
+}
+
+apv::TransferFunctionTable Ramp(double opacityScale)
+{
+  const int n = 128;
+  std::vector<std::array<double, 3>> colors(n);
+  std::vector<double> opacities(n);
+  for (int k = 0; k < n; ++k)
+  {
+    const double s = k / double(n - 1);
+    colors[k] = { s, 0.5 * (1.0 - s) + 0.2, 1.0 - s };
+    // Transparent below 0.35: some patches are invisible, and runs break.
+    opacities[k] = s < 0.35 ? 0.0 : std::min(1.0, opacityScale * (s - 0.35));
+  }
+  return apv::TransferFunctionTable(colors, opacities, 0.0, 1.0, 1.0);
+}
+
+apv::Matrix4 Multiply(const apv::Matrix4& a, const apv::Matrix4& b)
+{
+  apv::Matrix4 m{};
+  for (int i = 0; i < 4; ++i)
+  {
+    for (int j = 0; j < 4; ++j)
+    {
+      for (int k = 0; k < 4; ++k)
+      {
+        m[4 * i + j] += a[4 * i + k] * b[4 * k + j];
+      }
+    }
+  }
+  return m;
+}
+
+// Gauss-Jordan with partial pivoting; the test's matrices are well
+// conditioned.
+apv::Matrix4 Invert(apv::Matrix4 a)
+{
+  apv::Matrix4 inv{};
+  for (int i = 0; i < 4; ++i)
+  {
+    inv[5 * i] = 1.0;
+  }
+  for (int c = 0; c < 4; ++c)
+  {
+    int pivot = c;
+    for (int r = c + 1; r < 4; ++r)
+    {
+      if (std::fabs(a[4 * r + c]) > std::fabs(a[4 * pivot + c]))
+      {
+        pivot = r;
+      }
+    }
+    for (int j = 0; j < 4; ++j)
+    {
+      std::swap(a[4 * c + j], a[4 * pivot + j]);
+      std::swap(inv[4 * c + j], inv[4 * pivot + j]);
+    }
+    const double d = a[5 * c];
+    for (int j = 0; j < 4; ++j)
+    {
+      a[4 * c + j] /= d;
+      inv[4 * c + j] /= d;
+    }
+    for (int r = 0; r < 4; ++r)
+    {
+      if (r != c)
+      {
+        const double f = a[4 * r + c];
+        for (int j = 0; j < 4; ++j)
+        {
+          a[4 * r + j] -= f * a[4 * c + j];
+          inv[4 * r + j] -= f * inv[4 * c + j];
+        }
+      }
+    }
+  }
+  return inv;
+}
+
+// A perspective view of the box [0, extent] from an oblique direction
+// (world = index space): rays cross every kind of block face.
+apv::CameraRays Oblique(const std::array<int, 3>& extent, int width, int height)
+{
+  const std::array<double, 3> centre = { 0.5 * extent[0], 0.5 * extent[1], 0.5 * extent[2] };
+  const std::array<double, 3> eye = { centre[0] + 50.0, centre[1] + 35.0, centre[2] + 60.0 };
+  std::array<double, 3> f, s, u;
+  double n = 0.0;
+  for (int a = 0; a < 3; ++a)
+  {
+    f[a] = centre[a] - eye[a];
+    n += f[a] * f[a];
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    f[a] /= std::sqrt(n);
+  }
+  const std::array<double, 3> up = { 0.0, 1.0, 0.0 };
+  s = { f[1] * up[2] - f[2] * up[1], f[2] * up[0] - f[0] * up[2], f[0] * up[1] - f[1] * up[0] };
+  n = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+  for (double& c : s)
+  {
+    c /= n;
+  }
+  u = { s[1] * f[2] - s[2] * f[1], s[2] * f[0] - s[0] * f[2], s[0] * f[1] - s[1] * f[0] };
+  const apv::Matrix4 view = { s[0], s[1], s[2], -(s[0] * eye[0] + s[1] * eye[1] + s[2] * eye[2]),
+    u[0], u[1], u[2], -(u[0] * eye[0] + u[1] * eye[1] + u[2] * eye[2]), -f[0], -f[1], -f[2],
+    f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2], 0.0, 0.0, 0.0, 1.0 };
+  const double nearPlane = 40.0, farPlane = 140.0, t = std::tan(0.5 * 0.6);
+  const double aspect = double(width) / height;
+  const apv::Matrix4 projection = { 1.0 / (aspect * t), 0.0, 0.0, 0.0, 0.0, 1.0 / t, 0.0, 0.0, 0.0,
+    0.0, -(farPlane + nearPlane) / (farPlane - nearPlane),
+    -2.0 * farPlane * nearPlane / (farPlane - nearPlane), 0.0, 0.0, -1.0, 0.0 };
+  const apv::Matrix4 indexToNDC = Multiply(projection, view);
+  const apv::Matrix4 ndcToIndex = Invert(indexToNDC);
+  return apv::CameraRays(ndcToIndex, ndcToIndex, indexToNDC, width, height);
+}
+
+// An orthographic view down -z of the box [0, extent]: one pixel per two
+// index units, pixel x's centre on the plane x = 2 x (and so for y), the
+// planes of the blocks' shared faces included.
+apv::CameraRays DownTheZAxis(const std::array<int, 3>& extent)
+{
+  const int width = extent[0] / 2, height = extent[1] / 2;
+  // index = ((ndc + 1) / 2) * extent - 1 in x and y; z from extent + 1
+  // (near) to -1 (far).
+  const double depth = extent[2] + 2.0;
+  const apv::Matrix4 ndcToIndex = { 0.5 * extent[0], 0.0, 0.0, 0.5 * extent[0] - 1.0, 0.0,
+    0.5 * extent[1], 0.0, 0.5 * extent[1] - 1.0, 0.0, 0.0, -0.5 * depth, 0.5 * extent[2], 0.0, 0.0,
+    0.0, 1.0 };
+  const apv::Matrix4 indexToNDC = Invert(ndcToIndex);
+  return apv::CameraRays(ndcToIndex, ndcToIndex, indexToNDC, width, height);
+}
+
+struct Scene
+{
+  Volume Whole = Waves({ 33, 29, 25 });
+  apv::TransferFunctionTable TF = Ramp(2.0);
+  apv::PreintegrationTable Table;
+  std::unique_ptr<apv::Compositor> Composite;
+  apv::RaySettings Settings;
+
+  Scene(apv::SamplingMethod method, double termination)
+  {
+    apv::PreintegrationSettings table;
+    table.NormalisationLength = 60.0;
+    this->Table.Build(this->TF, table, 1);
+    apv::CompositorSettings compositing;
+    compositing.TerminationOpacity = termination;
+    this->Settings.Sampling = method;
+    this->Settings.Step = 0.5;
+    this->Settings.Tolerances.TransferFunction = &this->TF;
+    this->Settings.Tolerances.Error = 1e-3;
+    if (method == apv::SamplingMethod::Uniform)
+    {
+      compositing.FixedLength = this->Settings.Step;
+    }
+    this->Composite.reset(new apv::Compositor(this->Table, compositing));
+  }
+
+  // Blocks of unequal sizes, 3 x 2 x 2 = 12 of them (not a multiple of 5 or 8).
+  std::vector<Block> Blocks(int patchSize = 8) const
+  {
+    return Cut(this->Whole,
+      { std::vector<int>{ 0, 9, 21, 32 }, std::vector<int>{ 0, 13, 28 },
+        std::vector<int>{ 0, 10, 24 } },
+      patchSize, this->TF);
+  }
+};
+
+// Runs the frame on `ranks` simulated processes, blocks dealt round robin.
+apv::FrameImage RenderOn(int ranks, const std::vector<Block>& blocks, const apv::CameraRays& rays,
+  const Scene& setup, apv::PackageMode mode, apv::FrameStatistics* total = nullptr)
+{
+  const apv::Footprint whole = rays.Cover({ 0.0, 0.0, 0.0 },
+    { double(setup.Whole.Cells()[0]), double(setup.Whole.Cells()[1]),
+      double(setup.Whole.Cells()[2]) });
+  const apv::DistributedFrame frame(rays, whole.Pixels, 8, setup.Settings, *setup.Composite, mode);
+  std::vector<std::vector<std::vector<std::uint8_t>>> sent(ranks);
+  apv::FrameStatistics stats;
+  for (int r = 0; r < ranks; ++r)
+  {
+    std::vector<apv::VolumeBlock<float>> mine;
+    for (std::size_t b = r; b < blocks.size(); b += ranks)
+    {
+      mine.push_back({ blocks[b].Points.View(), blocks[b].Offset, blocks[b].Patches.get() });
+    }
+    sent[r] = frame.SampleBlocks(mine, ranks, stats);
+    EXPECT_EQ(sent[r].size(), std::size_t(ranks));
+  }
+  std::vector<std::vector<std::uint8_t>> tiles(ranks);
+  for (int r = 0; r < ranks; ++r)
+  {
+    std::vector<std::vector<std::uint8_t>> incoming(ranks);
+    for (int from = 0; from < ranks; ++from)
+    {
+      incoming[from] = sent[from][r];
+    }
+    tiles[r] = frame.CompositeTiles(incoming, r, ranks);
+  }
+  apv::FrameImage image;
+  frame.Assemble(tiles, image);
+  if (total)
+  {
+    *total = stats;
+  }
+  return image;
+}
+
+// The single-process render of the whole volume, one ray at a time.
+apv::FrameImage RenderWhole(const apv::CameraRays& rays, const Scene& setup, int patchSize = 8)
+{
+  apv::PatchGrid patches(setup.Whole.Cells(), patchSize);
+  patches.ComputeStatistics(setup.Whole.View());
+  patches.ComputeVisibility(
+    [&setup](double lo, double hi) { return setup.TF.RangeHasOpacity(lo, hi); });
+  const apv::VolumeScene<float> scene{ setup.Whole.View(), &patches, setup.Composite.get(),
+    setup.Settings };
+  apv::RayCaster<float> caster(scene);
+  apv::FrameImage image;
+  image.Reset(rays.GetWidth(), rays.GetHeight());
+  for (int y = 0; y < rays.GetHeight(); ++y)
+  {
+    for (int x = 0; x < rays.GetWidth(); ++x)
+    {
+      apv::IndexRay ray;
+      double length;
+      if (rays.Ray(x, y, ray, length))
+      {
+        const apv::RayResult r = caster.Trace(ray, 0.0, length);
+        const std::size_t p = std::size_t(y) * rays.GetWidth() + x;
+        std::copy(r.RGBA.begin(), r.RGBA.end(), image.RGBA.begin() + 4 * p);
+      }
+    }
+  }
+  return image;
+}
+
+double MaxDifference(const apv::FrameImage& a, const apv::FrameImage& b)
+{
+  EXPECT_EQ(a.RGBA.size(), b.RGBA.size());
+  double d = 0.0;
+  for (std::size_t i = 0; i < std::min(a.RGBA.size(), b.RGBA.size()); ++i)
+  {
+    d = std::max(d, double(std::fabs(a.RGBA[i] - b.RGBA[i])));
+  }
+  return d;
+}
+
+double MaxAlpha(const apv::FrameImage& a)
+{
+  double m = 0.0;
+  for (std::size_t i = 3; i < a.RGBA.size(); i += 4)
+  {
+    m = std::max(m, double(a.RGBA[i]));
+  }
+  return m;
+}
+
+struct Case
+{
+  apv::SamplingMethod Method;
+  apv::PackageMode Mode;
+};
+
+class DistributedFrameAtEveryProcessCount : public ::testing::TestWithParam<Case>
+{
+};
+
+} // namespace
+
+// The same blocks, dealt to 1, 2, 3, 4, 5 and 8 processes (with 12 blocks,
+// some hold two, some one; none with 13), give the same image.
+TEST_P(DistributedFrameAtEveryProcessCount, GivesTheSameImage)
+{
+  const Scene setup(GetParam().Method, apv::defaults::TerminationOpacity);
+  const std::vector<Block> blocks = setup.Blocks();
+  const apv::CameraRays rays = Oblique(setup.Whole.Cells(), 96, 80);
+  const apv::FrameImage one = RenderOn(1, blocks, rays, setup, GetParam().Mode);
+  ASSERT_GT(MaxAlpha(one), 0.3) << "the scene must show something";
+  for (int ranks : { 2, 3, 4, 5, 8, 13 })
+  {
+    const apv::FrameImage many = RenderOn(ranks, blocks, rays, setup, GetParam().Mode);
+    EXPECT_LE(MaxDifference(one, many), 1e-5) << ranks << " processes";
+    EXPECT_EQ(one.SampleCount, many.SampleCount) << ranks << " processes";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SamplingAndPackages, DistributedFrameAtEveryProcessCount,
+  ::testing::Values(Case{ apv::SamplingMethod::Uniform, apv::PackageMode::Samples },
+    Case{ apv::SamplingMethod::Uniform, apv::PackageMode::Fragments },
+    Case{ apv::SamplingMethod::Adaptive, apv::PackageMode::Samples },
+    Case{ apv::SamplingMethod::Adaptive, apv::PackageMode::Fragments }));
+
+// Without early termination, fragments composite to the samples' image:
+// front-to-back compositing is associative.
+TEST(DistributedFrame, FragmentsEqualSamplesWithoutTermination)
+{
+  for (apv::SamplingMethod method : { apv::SamplingMethod::Uniform, apv::SamplingMethod::Adaptive })
+  {
+    const Scene setup(method, 2.0);
+    const std::vector<Block> blocks = setup.Blocks();
+    const apv::CameraRays rays = Oblique(setup.Whole.Cells(), 64, 48);
+    apv::FrameStatistics samples, fragments;
+    const apv::FrameImage a = RenderOn(3, blocks, rays, setup, apv::PackageMode::Samples, &samples);
+    const apv::FrameImage b =
+      RenderOn(3, blocks, rays, setup, apv::PackageMode::Fragments, &fragments);
+    EXPECT_LE(MaxDifference(a, b), 1e-5);
+    // A fragment (40 bytes) replaces a package of at least two samples
+    // (8 + 32 bytes or more).
+    EXPECT_LT(fragments.BytesSent, samples.BytesSent);
+    EXPECT_EQ(samples.Samples, fragments.Samples);
+  }
+}
+
+// Seen straight down z, through blocks cut only in x and y on multiples of
+// the patch size, no ray crosses a face: the distributed image is the
+// whole volume's, to rounding. The pixels on x = 8, 20 and y = 12 run
+// inside a shared face: sampled by both blocks, they would come out more
+// opaque; by neither, transparent.
+TEST(DistributedFrame, ARayInsideASharedFaceIsSampledOnce)
+{
+  for (apv::SamplingMethod method : { apv::SamplingMethod::Uniform, apv::SamplingMethod::Adaptive })
+  {
+    const Scene setup(method, apv::defaults::TerminationOpacity);
+    const std::vector<Block> blocks = Cut(setup.Whole,
+      { std::vector<int>{ 0, 8, 20, 32 }, std::vector<int>{ 0, 12, 28 },
+        std::vector<int>{ 0, 24 } },
+      4, setup.TF);
+    const apv::CameraRays rays = DownTheZAxis({ 32, 28, 24 });
+    apv::IndexRay ray;
+    double length;
+    ASSERT_TRUE(rays.Ray(4, 6, ray, length));
+    ASSERT_EQ(ray.origin[0], 8.0);
+    ASSERT_EQ(ray.origin[1], 12.0);
+    ASSERT_EQ(ray.direction[0], 0.0);
+    ASSERT_EQ(ray.direction[1], 0.0);
+    const apv::FrameImage whole = RenderWhole(rays, setup, 4);
+    ASSERT_GT(MaxAlpha(whole), 0.3);
+    for (int ranks : { 1, 2, 5 })
+    {
+      const apv::FrameImage distributed =
+        RenderOn(ranks, blocks, rays, setup, apv::PackageMode::Samples);
+      EXPECT_LE(MaxDifference(whole, distributed), 1e-6) << ranks << " processes";
+      for (int x : { 4, 10 })
+      {
+        for (int y = 0; y < rays.GetHeight(); ++y)
+        {
+          const std::size_t p = std::size_t(y) * rays.GetWidth() + x;
+          EXPECT_NEAR(distributed.RGBA[4 * p + 3], whole.RGBA[4 * p + 3], 1e-6)
+            << "pixel " << x << ", " << y;
+        }
+      }
+    }
+  }
+}
+
+// Across block faces the frame samples the faces; the image stays within
+// the sampler's discretisation error of the whole volume's.
+TEST(DistributedFrame, StaysCloseToTheWholeVolumeAcrossFaces)
+{
+  for (apv::SamplingMethod method : { apv::SamplingMethod::Uniform, apv::SamplingMethod::Adaptive })
+  {
+    const Scene setup(method, apv::defaults::TerminationOpacity);
+    const std::vector<Block> blocks = setup.Blocks();
+    const apv::CameraRays rays = Oblique(setup.Whole.Cells(), 96, 80);
+    const apv::FrameImage whole = RenderWhole(rays, setup);
+    const apv::FrameImage distributed = RenderOn(3, blocks, rays, setup, apv::PackageMode::Samples);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < whole.RGBA.size(); ++i)
+    {
+      sum += (whole.RGBA[i] - distributed.RGBA[i]) * double(whole.RGBA[i] - distributed.RGBA[i]);
+    }
+    const double rms = std::sqrt(sum / whole.RGBA.size());
+    RecordProperty(
+      method == apv::SamplingMethod::Uniform ? "uniform_rms" : "adaptive_rms", std::to_string(rms));
+    EXPECT_LE(MaxDifference(whole, distributed), 5e-3);
+    EXPECT_LE(rms, 1e-4);
+  }
+}
+
+// A process with no block, tiles no block covers, rays that miss the
+// volume, and a transfer function that hides everything.
+TEST(DistributedFrame, EmptyCases)
+{
+  const Scene setup(apv::SamplingMethod::Adaptive, apv::defaults::TerminationOpacity);
+  const std::vector<Block> blocks = setup.Blocks();
+  // A wide view: most pixels miss the volume; 13 ranks for 12 blocks.
+  const apv::CameraRays rays = Oblique({ 90, 80, 70 }, 64, 64);
+  const apv::FrameImage one = RenderOn(1, blocks, rays, setup, apv::PackageMode::Samples);
+  const apv::FrameImage many = RenderOn(13, blocks, rays, setup, apv::PackageMode::Samples);
+  EXPECT_LE(MaxDifference(one, many), 1e-5);
+
+  // No block anywhere: an empty image.
+  const apv::FrameImage none = RenderOn(3, {}, rays, setup, apv::PackageMode::Fragments);
+  EXPECT_EQ(MaxAlpha(none), 0.0);
+
+  // Everything transparent: no patch is visible, nothing is sent.
+  Scene hidden(apv::SamplingMethod::Adaptive, apv::defaults::TerminationOpacity);
+  std::vector<Block> transparent = hidden.Blocks();
+  for (Block& b : transparent)
+  {
+    b.Patches->ComputeVisibility([](double, double) { return false; });
+  }
+  apv::FrameStatistics stats;
+  const apv::FrameImage dark = RenderOn(2, transparent, Oblique(hidden.Whole.Cells(), 32, 32),
+    hidden, apv::PackageMode::Samples, &stats);
+  EXPECT_EQ(MaxAlpha(dark), 0.0);
+  EXPECT_EQ(stats.BytesSent, 0u);
+}
+
+// A corrupt message is an error that says so, not a crash.
+TEST(DistributedFrame, ATruncatedMessageIsAnError)
+{
+  const Scene setup(apv::SamplingMethod::Uniform, apv::defaults::TerminationOpacity);
+  const std::vector<Block> blocks = setup.Blocks();
+  const apv::CameraRays rays = Oblique(setup.Whole.Cells(), 32, 32);
+  const apv::Footprint whole = rays.Cover({ 0.0, 0.0, 0.0 }, { 32.0, 28.0, 24.0 });
+  const apv::DistributedFrame frame(
+    rays, whole.Pixels, 8, setup.Settings, *setup.Composite, apv::PackageMode::Samples);
+  std::vector<apv::VolumeBlock<float>> all;
+  for (const Block& b : blocks)
+  {
+    all.push_back({ b.Points.View(), b.Offset, b.Patches.get() });
+  }
+  apv::FrameStatistics stats;
+  std::vector<std::vector<std::uint8_t>> sent = frame.SampleBlocks(all, 1, stats);
+  ASSERT_GT(sent[0].size(), 24u);
+  sent[0].resize(sent[0].size() - 3);
+  EXPECT_THROW(frame.CompositeTiles(sent, 0, 1), std::runtime_error);
+  // A package for a tile of another rank.
+  std::vector<std::vector<std::uint8_t>> twoRanks = frame.SampleBlocks(all, 2, stats);
+  EXPECT_THROW(frame.CompositeTiles({ twoRanks[1] }, 0, 2), std::runtime_error);
+}
