@@ -53,6 +53,7 @@ find_package(VTK 9.2 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem
   RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2
   InteractionStyle IOImage IOLegacy IOXML IOXMLParser TestingCore TestingRendering
+  ParallelCore ParallelMPI mpi
   PATHS "${ParaView_DIR}/vtk" NO_DEFAULT_PATH)
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(OpenEXR REQUIRED)
@@ -84,5 +85,6 @@ paraview_plugin_build(
 
 add_subdirectory(Rendering/Apps)
 add_subdirectory(Testing/Render)
+add_subdirectory(Testing/Distributed)
 add_subdirectory(Testing/Python)
 include(Testing/Bench/FrameTime.cmake)

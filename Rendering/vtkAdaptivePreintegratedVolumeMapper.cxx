@@ -1,6 +1,8 @@
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 
+#include "CameraRays.h"
 #include "Defaults.h"
+#include "DistributedFrame.h"
 #include "OpenEXRImageWriter.h"
 #include "PatchGrid.h"
 #include "PreintegrationTable.h"
@@ -8,12 +10,19 @@
 
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
+#include "vtkCompositeDataSet.h"
 #include "vtkDataArray.h"
+#include "vtkDistributedVolumeFrame.h"
 #include "vtkFloatArray.h"
 #include "vtkImageData.h"
+#include "vtkInformation.h"
+#include "vtkMath.h"
 #include "vtkMatrix3x3.h"
 #include "vtkMatrix4x4.h"
+#include "vtkMultiBlockDataSet.h"
+#include "vtkMultiProcessController.h"
 #include "vtkObjectFactory.h"
+#include "vtkPartitionedDataSet.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
 #include "vtkPremultipliedImageDisplay.h"
@@ -22,6 +31,7 @@
 #include "vtkSMPThreadLocal.h"
 #include "vtkSMPTools.h"
 #include "vtkSmartPointer.h"
+#include "vtkStreamingDemandDrivenPipeline.h"
 #include "vtkTimerLog.h"
 #include "vtkTypeUInt32Array.h"
 #include "vtkVolume.h"
@@ -54,30 +64,19 @@ constexpr int TileSize = 16;
 // 64 x 256 x 256 takes 0.0625 GiB.
 constexpr double MaximumTableGiB = 4.0;
 
-using Matrix4 = std::array<double, 16>;
-
-Matrix4 ToArray(vtkMatrix4x4* m)
+apv::Matrix4 ToArray(vtkMatrix4x4* m)
 {
-  Matrix4 a;
+  apv::Matrix4 a;
   std::copy(m->GetData(), m->GetData() + 16, a.begin());
   return a;
 }
 
-/// Applies a row-major homogeneous matrix to (x, y, z, 1) and divides by w.
-/// Returns false when w is not positive (a point behind the eye).
-bool Project(const Matrix4& m, double x, double y, double z, std::array<double, 3>& out)
+// The rays cast over vtkSMPTools' threads.
+void SMPFor(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body)
 {
-  double r[4];
-  for (int i = 0; i < 4; ++i)
-  {
-    r[i] = m[4 * i] * x + m[4 * i + 1] * y + m[4 * i + 2] * z + m[4 * i + 3];
-  }
-  if (!(r[3] > 0.0))
-  {
-    return false;
-  }
-  out = { r[0] / r[3], r[1] / r[3], r[2] / r[3] };
-  return true;
+  vtkSMPTools::For(0, static_cast<vtkIdType>(count), 1,
+    [&body](vtkIdType first, vtkIdType last)
+    { body(static_cast<std::size_t>(first), static_cast<std::size_t>(last)); });
 }
 }
 
@@ -103,6 +102,12 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   vtkDataArray* PatchScalars = nullptr;
   int PatchSizeUsed = -1;
   bool VisibilityValid = false;
+
+  // Distributed rendering: the processes, and the frame that spans them.
+  vtkSmartPointer<vtkMultiProcessController> Controller;
+  vtkSmartPointer<vtkDistributedVolumeFrame> Frame;
+  int RanksOnThisNode = 1;
+  double WholeBounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
 
   // The last image.
   int Width = 0;
@@ -132,6 +137,7 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , PatchSize(apv::defaults::PatchSize)
   , EarlyTerminationOpacity(apv::defaults::TerminationOpacity)
   , NumberOfThreads(0)
+  , PackageMode(SAMPLE_PACKAGES)
   , LastNumberOfSamples(0)
   , LastNumberOfCellVisits(0)
   , LastNumberOfPatchVisits(0)
@@ -141,6 +147,7 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , NumberOfTableBuilds(0)
   , Impl(new Internals)
 {
+  this->Impl->Controller = vtkMultiProcessController::GetGlobalController();
 }
 
 //------------------------------------------------------------------------------
@@ -181,7 +188,11 @@ vtkSMPTools::Config vtkAdaptivePreintegratedVolumeMapper::ThreadingConfig() cons
   int threads = this->NumberOfThreads;
   if (threads <= 0)
   {
-    threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    // Every core of the node, shared among the processes that run on it:
+    // K ranks on one node with all cores each would oversubscribe it K times.
+    threads = std::max(1,
+      static_cast<int>(std::thread::hardware_concurrency()) /
+        std::max(1, this->Impl->RanksOnThisNode));
   }
   return vtkSMPTools::Config(threads, backend, false);
 }
@@ -194,9 +205,27 @@ void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* v
     vtkErrorMacro("Render needs a renderer and a volume with a vtkVolumeProperty");
     return;
   }
-  if (vtkAlgorithm* producer = this->GetInputAlgorithm())
+  vtkMultiProcessController* controller = this->Impl->Controller;
+  const int ranks = controller ? std::max(1, controller->GetNumberOfProcesses()) : 1;
+  int port = 0;
+  if (vtkAlgorithm* producer = this->GetInputAlgorithm(0, 0, port))
   {
-    producer->Update();
+    if (ranks > 1 && port == 0)
+    {
+      // This process's piece of the whole extent: VTK's extent split, read
+      // by streaming-aware sources without the rest.
+      producer->UpdatePiece(controller->GetLocalProcessId(), ranks, 0);
+    }
+    else
+    {
+      producer->Update(port);
+    }
+  }
+  if (ranks > 1 || vtkCompositeDataSet::SafeDownCast(this->GetInputDataObject(0, 0)))
+  {
+    // Every check of a distributed frame is collective: no early return here.
+    this->RenderDistributed(ren, vol, this->GetInputDataObject(0, 0));
+    return;
   }
   vtkImageData* input = vtkImageData::SafeDownCast(this->GetInput());
   if (!input)
@@ -368,39 +397,21 @@ void vtkAdaptivePreintegratedVolumeMapper::UpdatePatches(vtkImageData* input, vt
 }
 
 //------------------------------------------------------------------------------
-void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
-  vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars)
+struct vtkAdaptivePreintegratedVolumeMapper::FrameSettings
+{
+  apv::RaySettings Ray;
+  apv::CompositorSettings Compositing;
+  bool Preintegrated = true;
+};
+
+//------------------------------------------------------------------------------
+vtkAdaptivePreintegratedVolumeMapper::FrameSettings
+vtkAdaptivePreintegratedVolumeMapper::PrepareFrame(const double indexToWorld[16], double diagonal)
 {
   Internals& impl = *this->Impl;
-  // The tiled size: under tile rendering (large screenshots, several views)
-  // the viewport drawn into is a tile of the renderer, and the projection
-  // (GetTiledAspectRatio below) is the tile's.
-  int width = 0, height = 0, tileOrigin[2];
-  ren->GetTiledSizeAndOrigin(&width, &height, tileOrigin, tileOrigin + 1);
-  const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * std::max(height, 0);
-  impl.Width = width;
-  impl.Height = height;
-  impl.RGBA.assign(4 * pixels, 0.0f);
-  impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
-  impl.SampleCount.assign(pixels, 0);
-  impl.DrawDepth = 1e-6;
-  this->LastNumberOfSamples = 0;
-  this->LastNumberOfCellVisits = 0;
-  this->LastNumberOfPatchVisits = 0;
-  this->LastNumberOfLinearPatchVisits = 0;
-  if (pixels == 0)
-  {
-    return;
-  }
-
   // Depths are normalised by the volume's world diagonal, which changes only
   // with the data and the volume's matrix (the paper's near/far planes change
   // at every camera move and would force a table rebuild each time).
-  double bounds[6];
-  vol->GetBounds(bounds);
-  const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
-    (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) +
-    (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
   apv::PreintegrationSettings tableSettings;
   apv::DepthQuantizerParameters slices;
   const int q = this->GetDepthSlicesInUse();
@@ -420,8 +431,9 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   tableSettings.Integration = this->PreintegrationMode == PAPER_PREINTEGRATION
     ? apv::PreintegrationMode::PaperEq5
     : apv::PreintegrationMode::Accurate;
-  const bool preintegrated = this->CompositingMethod == PREINTEGRATED_COMPOSITING;
-  if (preintegrated && !impl.Table.Matches(impl.TransferFunction, tableSettings))
+  FrameSettings frame;
+  frame.Preintegrated = this->CompositingMethod == PREINTEGRATED_COMPOSITING;
+  if (frame.Preintegrated && !impl.Table.Matches(impl.TransferFunction, tableSettings))
   {
     // q n^2 floats times 4: the RGBA entries in the paper depth mode, the
     // chroma table in the improved one (q rounded up to its blocks of 4
@@ -448,6 +460,79 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     ++this->NumberOfTableBuilds;
   }
 
+  // The smallest voxel edge in world units: t is a world distance, so the
+  // default step and the depth tolerance must see the volume's matrix too.
+  double minSpacing = VTK_DOUBLE_MAX;
+  for (int a = 0; a < 3; ++a)
+  {
+    const double edge = std::sqrt(indexToWorld[a] * indexToWorld[a] +
+      indexToWorld[4 + a] * indexToWorld[4 + a] + indexToWorld[8 + a] * indexToWorld[8 + a]);
+    minSpacing = std::min(minSpacing, edge);
+  }
+  if (!(minSpacing > 0.0 && minSpacing < VTK_DOUBLE_MAX))
+  {
+    throw std::runtime_error("the volume's matrix or the image's spacing is degenerate");
+  }
+  apv::RaySettings& settings = frame.Ray;
+  settings.Sampling = this->SamplingMethod == ADAPTIVE_SAMPLING ? apv::SamplingMethod::Adaptive
+                                                                : apv::SamplingMethod::Uniform;
+  settings.Step = this->SampleDistance > 0.0 ? this->SampleDistance
+                                             : apv::defaults::SampleDistanceVoxels * minSpacing;
+  settings.Tolerances.Depth = this->ToleranceDepth * minSpacing;
+  settings.Tolerances.Number = this->ToleranceNumber;
+  settings.Tolerances.Range = this->ToleranceRange *
+    (impl.TransferFunction.GetScalarMax() - impl.TransferFunction.GetScalarMin());
+  const bool errorBounded = this->MergeCriterion == ERROR_BOUNDED_MERGING;
+  settings.Tolerances.Criterion =
+    errorBounded ? apv::MergeCriterion::ErrorBound : apv::MergeCriterion::PaperTolerances;
+  settings.Tolerances.Error = this->ToleranceError / minSpacing;
+  // The error bound needs the transfer function; the paper's merging uses
+  // it only to merge through transparent ranges.
+  settings.Tolerances.TransferFunction =
+    (errorBounded || this->MergeTransparentIntervals) ? &impl.TransferFunction : nullptr;
+  frame.Compositing.TerminationOpacity = this->EarlyTerminationOpacity;
+  if (settings.Sampling == apv::SamplingMethod::Uniform)
+  {
+    frame.Compositing.FixedLength = settings.Step;
+  }
+  return frame;
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
+  vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars)
+{
+  Internals& impl = *this->Impl;
+  // The tiled size: under tile rendering (large screenshots, several views)
+  // the viewport drawn into is a tile of the renderer, and the projection
+  // (GetTiledAspectRatio below) is the tile's.
+  int width = 0, height = 0, tileOrigin[2];
+  ren->GetTiledSizeAndOrigin(&width, &height, tileOrigin, tileOrigin + 1);
+  const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * std::max(height, 0);
+  impl.Width = width;
+  impl.Height = height;
+  impl.RGBA.assign(4 * pixels, 0.0f);
+  impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
+  impl.SampleCount.assign(pixels, 0);
+  impl.DrawDepth = 1e-6;
+  this->LastNumberOfSamples = 0;
+  this->LastNumberOfCellVisits = 0;
+  this->LastNumberOfPatchVisits = 0;
+  this->LastNumberOfLinearPatchVisits = 0;
+  if (pixels == 0)
+  {
+    return;
+  }
+
+  double bounds[6];
+  vol->GetBounds(bounds);
+  const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
+    (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) +
+    (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
+  vtkNew<vtkMatrix4x4> indexToWorld;
+  vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), input->GetIndexToPhysicalMatrix(), indexToWorld);
+  const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal);
+
   // NDC -> continuous index of the input's point array, and NDC -> world.
   vtkCamera* camera = ren->GetActiveCamera();
   vtkNew<vtkMatrix4x4> worldToNDC;
@@ -467,93 +552,33 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   vtkMatrix4x4::Multiply4x4(worldToNDC, localToNDC, localToNDC);
   vtkNew<vtkMatrix4x4> ndcToLocal;
   vtkMatrix4x4::Invert(localToNDC, ndcToLocal);
-  const Matrix4 toWorld = ToArray(ndcToWorld);
-  const Matrix4 toLocal = ToArray(ndcToLocal);
-  const Matrix4 fromLocal = ToArray(localToNDC);
+  const apv::CameraRays rays(
+    ToArray(ndcToWorld), ToArray(ndcToLocal), ToArray(localToNDC), width, height);
 
   int dims[3];
   input->GetDimensions(dims);
 
   // The pixels the volume can cover: its projected box, or the whole
   // viewport when part of the box is behind the eye (camera inside).
-  int x0 = 0, y0 = 0, x1 = width, y1 = height;
-  {
-    double lo[2] = { VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
-    double hi[2] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
-    bool allInFront = true;
-    double nearestZ = 1.0;
-    for (int c = 0; c < 8 && allInFront; ++c)
-    {
-      std::array<double, 3> p;
-      allInFront = Project(fromLocal, (c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
-        (c & 4) ? dims[2] - 1 : 0, p);
-      for (int a = 0; a < 2 && allInFront; ++a)
-      {
-        lo[a] = std::min(lo[a], p[a]);
-        hi[a] = std::max(hi[a], p[a]);
-      }
-      nearestZ = std::min(nearestZ, p[2]);
-    }
-    // The image is drawn as one quad: at the depth of the volume's nearest
-    // corner, or just behind the near plane when the eye is inside or the
-    // box crosses the near plane (at the volume's centre the quad would be
-    // clipped away as soon as the centre is behind the eye).
-    impl.DrawDepth = allInFront ? std::min(1.0, std::max(1e-6, 0.5 * (nearestZ + 1.0))) : 1e-6;
-    if (allInFront)
-    {
-      x0 = std::max(0, static_cast<int>(std::floor((lo[0] + 1.0) * 0.5 * width)) - 1);
-      x1 = std::min(width, static_cast<int>(std::ceil((hi[0] + 1.0) * 0.5 * width)) + 1);
-      y0 = std::max(0, static_cast<int>(std::floor((lo[1] + 1.0) * 0.5 * height)) - 1);
-      y1 = std::min(height, static_cast<int>(std::ceil((hi[1] + 1.0) * 0.5 * height)) + 1);
-    }
-  }
-  if (x0 >= x1 || y0 >= y1)
+  const apv::Footprint footprint = rays.Cover(
+    { 0.0, 0.0, 0.0 }, { double(dims[0] - 1), double(dims[1] - 1), double(dims[2] - 1) });
+  // The image is drawn as one quad: at the depth of the volume's nearest
+  // corner, or just behind the near plane when the eye is inside or the
+  // box crosses the near plane (at the volume's centre the quad would be
+  // clipped away as soon as the centre is behind the eye).
+  impl.DrawDepth =
+    footprint.AllInFront ? std::min(1.0, std::max(1e-6, 0.5 * (footprint.NearestZ + 1.0))) : 1e-6;
+  const int x0 = footprint.Pixels.X0, y0 = footprint.Pixels.Y0;
+  const int x1 = footprint.Pixels.X1, y1 = footprint.Pixels.Y1;
+  if (footprint.Pixels.Empty())
   {
     return;
   }
 
-  apv::RaySettings settings;
-  // The smallest voxel edge in world units: t is a world distance, so the
-  // default step and the depth tolerance must see the volume's matrix too.
-  vtkNew<vtkMatrix4x4> indexToWorld;
-  vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), input->GetIndexToPhysicalMatrix(), indexToWorld);
-  double minSpacing = VTK_DOUBLE_MAX;
-  for (int a = 0; a < 3; ++a)
-  {
-    const double edge = std::sqrt(indexToWorld->GetElement(0, a) * indexToWorld->GetElement(0, a) +
-      indexToWorld->GetElement(1, a) * indexToWorld->GetElement(1, a) +
-      indexToWorld->GetElement(2, a) * indexToWorld->GetElement(2, a));
-    minSpacing = std::min(minSpacing, edge);
-  }
-  if (!(minSpacing > 0.0 && minSpacing < VTK_DOUBLE_MAX))
-  {
-    throw std::runtime_error("the volume's matrix or the image's spacing is degenerate");
-  }
-  settings.Sampling = this->SamplingMethod == ADAPTIVE_SAMPLING ? apv::SamplingMethod::Adaptive
-                                                                : apv::SamplingMethod::Uniform;
-  settings.Step = this->SampleDistance > 0.0 ? this->SampleDistance
-                                             : apv::defaults::SampleDistanceVoxels * minSpacing;
-  settings.Tolerances.Depth = this->ToleranceDepth * minSpacing;
-  settings.Tolerances.Number = this->ToleranceNumber;
-  settings.Tolerances.Range = this->ToleranceRange *
-    (impl.TransferFunction.GetScalarMax() - impl.TransferFunction.GetScalarMin());
-  const bool errorBounded = this->MergeCriterion == ERROR_BOUNDED_MERGING;
-  settings.Tolerances.Criterion =
-    errorBounded ? apv::MergeCriterion::ErrorBound : apv::MergeCriterion::PaperTolerances;
-  settings.Tolerances.Error = this->ToleranceError / minSpacing;
-  // The error bound needs the transfer function; the paper's merging uses
-  // it only to merge through transparent ranges.
-  settings.Tolerances.TransferFunction =
-    (errorBounded || this->MergeTransparentIntervals) ? &impl.TransferFunction : nullptr;
-  apv::CompositorSettings compositing;
-  compositing.TerminationOpacity = this->EarlyTerminationOpacity;
-  if (settings.Sampling == apv::SamplingMethod::Uniform)
-  {
-    compositing.FixedLength = settings.Step;
-  }
-  const apv::Compositor compositor = preintegrated
-    ? apv::Compositor(impl.Table, compositing)
-    : apv::Compositor(impl.TransferFunction, compositing);
+  const apv::RaySettings& settings = frame.Ray;
+  const apv::Compositor compositor = frame.Preintegrated
+    ? apv::Compositor(impl.Table, frame.Compositing)
+    : apv::Compositor(impl.TransferFunction, frame.Compositing);
 
   const int tilesX = (x1 - x0 + TileSize - 1) / TileSize;
   const int tilesY = (y1 - y0 + TileSize - 1) / TileSize;
@@ -583,31 +608,13 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
           const int ty = y0 + static_cast<int>(tile / tilesX) * TileSize;
           for (int y = ty; y < std::min(ty + TileSize, y1); ++y)
           {
-            const double ndcY = 2.0 * (y + 0.5) / height - 1.0;
             for (int x = tx; x < std::min(tx + TileSize, x1); ++x)
             {
-              const double ndcX = 2.0 * (x + 0.5) / width - 1.0;
-              std::array<double, 3> nearWorld, farWorld, nearLocal, farLocal;
-              if (!Project(toWorld, ndcX, ndcY, -1.0, nearWorld) ||
-                !Project(toWorld, ndcX, ndcY, 1.0, farWorld) ||
-                !Project(toLocal, ndcX, ndcY, -1.0, nearLocal) ||
-                !Project(toLocal, ndcX, ndcY, 1.0, farLocal))
-              {
-                continue;
-              }
-              const double length =
-                std::sqrt((farWorld[0] - nearWorld[0]) * (farWorld[0] - nearWorld[0]) +
-                  (farWorld[1] - nearWorld[1]) * (farWorld[1] - nearWorld[1]) +
-                  (farWorld[2] - nearWorld[2]) * (farWorld[2] - nearWorld[2]));
-              if (!(length > 0.0))
-              {
-                continue;
-              }
               apv::IndexRay ray;
-              for (int a = 0; a < 3; ++a)
+              double length;
+              if (!rays.Ray(x, y, ray, length))
               {
-                ray.origin[a] = nearLocal[a];
-                ray.direction[a] = (farLocal[a] - nearLocal[a]) / length;
+                continue;
               }
               const apv::RayResult result = caster->Trace(ray, 0.0, length);
               const std::size_t pixel = static_cast<std::size_t>(y) * width + x;
@@ -646,6 +653,184 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     }
   };
   vtkSMPTools::LocalScope(this->ThreadingConfig(), dispatch);
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
+  vtkRenderer* ren, vtkVolume* vol, vtkDataObject* input)
+{
+  Internals& impl = *this->Impl;
+  if (!impl.Frame)
+  {
+    impl.Frame = vtkSmartPointer<vtkDistributedVolumeFrame>::New();
+  }
+  impl.Frame->SetController(impl.Controller);
+  impl.Width = impl.Height = 0;
+  this->LastNumberOfSamples = 0;
+  this->LastNumberOfCellVisits = 0;
+  this->LastNumberOfPatchVisits = 0;
+  this->LastNumberOfLinearPatchVisits = 0;
+  this->LastTableBuildSeconds = 0.0;
+  vtkNew<vtkTimerLog> timer;
+  timer->StartTimer();
+  try
+  {
+    const vtkDistributedVolumeFrame::WholeVolume whole = impl.Frame->Prepare(input,
+      [this](vtkImageData* block, int& cellFlag)
+      {
+        return vtkAbstractMapper::GetScalars(
+          block, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
+      });
+    impl.RanksOnThisNode = whole.RanksOnThisNode;
+    vtkVolumeProperty* property = vol->GetProperty();
+    if (property->GetShade(0) && impl.Controller && impl.Controller->GetLocalProcessId() == 0)
+    {
+      vtkWarningMacro("Shading is not supported yet; rendering without it (no gradients computed)");
+    }
+    this->UpdateTransferFunction(property, whole.Range);
+    impl.Frame->UpdatePatches(this->PatchSize, impl.TransferFunction);
+
+    // The whole volume's index space to world, and its world diagonal (the
+    // box of its corners, as vtkVolume::GetBounds gives it in one process).
+    vtkNew<vtkMatrix4x4> indexToWorld;
+    indexToWorld->DeepCopy(whole.IndexToPhysical.data());
+    vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), indexToWorld, indexToWorld);
+    double lo[3] = { VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
+    double hi[3] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
+    for (int c = 0; c < 8; ++c)
+    {
+      const double corner[4] = { (c & 1) ? double(whole.Cells[0]) : 0.0,
+        (c & 2) ? double(whole.Cells[1]) : 0.0, (c & 4) ? double(whole.Cells[2]) : 0.0, 1.0 };
+      double p[4];
+      indexToWorld->MultiplyPoint(corner, p);
+      for (int a = 0; a < 3; ++a)
+      {
+        lo[a] = std::min(lo[a], p[a]);
+        hi[a] = std::max(hi[a], p[a]);
+      }
+    }
+    const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) +
+      (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal);
+    const apv::Compositor compositor = frame.Preintegrated
+      ? apv::Compositor(impl.Table, frame.Compositing)
+      : apv::Compositor(impl.TransferFunction, frame.Compositing);
+
+    vtkDistributedVolumeFrame::Camera camera;
+    int tileOrigin[2];
+    ren->GetTiledSizeAndOrigin(&camera.Width, &camera.Height, tileOrigin, tileOrigin + 1);
+    vtkNew<vtkMatrix4x4> worldToNDC;
+    worldToNDC->DeepCopy(ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(
+      ren->GetTiledAspectRatio(), -1.0, 1.0));
+    camera.WorldToNDC = ToArray(worldToNDC);
+    camera.VolumeMatrix = ToArray(vol->GetMatrix());
+
+    apv::FrameImage image;
+    apv::Footprint footprint;
+    apv::FrameStatistics stats;
+    vtkSMPTools::LocalScope(this->ThreadingConfig(),
+      [&]()
+      {
+        stats = impl.Frame->Render(camera, frame.Ray, compositor,
+          this->PackageMode == FRAGMENT_PACKAGES ? apv::PackageMode::Fragments
+                                                 : apv::PackageMode::Samples,
+          TileSize, SMPFor, image, &footprint);
+      });
+    this->LastNumberOfSamples = static_cast<vtkIdType>(impl.Frame->GetLastSummary().Samples);
+    impl.DrawDepth =
+      footprint.AllInFront ? std::min(1.0, std::max(1e-6, 0.5 * (footprint.NearestZ + 1.0))) : 1e-6;
+    impl.Width = image.Width;
+    impl.Height = image.Height;
+    impl.RGBA = std::move(image.RGBA);
+    impl.Depth = std::move(image.Depth);
+    impl.SampleCount = std::move(image.SampleCount);
+  }
+  catch (const std::exception& e)
+  {
+    vtkErrorMacro("Rendering failed: " << e.what());
+    return;
+  }
+  timer->StopTimer();
+  this->LastRenderSeconds = timer->GetElapsedTime();
+  this->TimeToDraw = this->LastRenderSeconds;
+  this->DrawImage(ren, vol);
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::SetController(vtkMultiProcessController* controller)
+{
+  if (this->Impl->Controller != controller)
+  {
+    this->Impl->Controller = controller;
+    this->Modified();
+  }
+}
+
+vtkMultiProcessController* vtkAdaptivePreintegratedVolumeMapper::GetController()
+{
+  return this->Impl->Controller;
+}
+
+vtkDistributedVolumeFrame* vtkAdaptivePreintegratedVolumeMapper::GetDistributedFrame()
+{
+  return this->Impl->Frame;
+}
+
+//------------------------------------------------------------------------------
+int vtkAdaptivePreintegratedVolumeMapper::FillInputPortInformation(int, vtkInformation* info)
+{
+  info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkImageData");
+  info->Append(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkPartitionedDataSet");
+  info->Append(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkMultiBlockDataSet");
+  return 1;
+}
+
+//------------------------------------------------------------------------------
+double* vtkAdaptivePreintegratedVolumeMapper::GetBounds()
+{
+  double* bounds = this->Impl->WholeBounds;
+  vtkDataObject* input = this->GetInputDataObject(0, 0);
+  if (auto* composite = vtkCompositeDataSet::SafeDownCast(input))
+  {
+    composite->GetBounds(bounds);
+    return bounds;
+  }
+  auto* image = vtkImageData::SafeDownCast(input);
+  if (!image)
+  {
+    vtkMath::UninitializeBounds(bounds);
+    return bounds;
+  }
+  // A piece of a distributed frame: the whole extent its pipeline
+  // announces, so that every process sees (and resets its camera to) the
+  // same volume.
+  int extent[6];
+  image->GetExtent(extent);
+  vtkInformation* info = this->GetInputInformation(0, 0);
+  vtkMultiProcessController* controller = this->Impl->Controller;
+  if (controller && controller->GetNumberOfProcesses() > 1 && info &&
+    info->Has(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT()))
+  {
+    info->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), extent);
+  }
+  if (extent[0] > extent[1] || extent[2] > extent[3] || extent[4] > extent[5])
+  {
+    image->GetBounds(bounds);
+    return bounds;
+  }
+  vtkMath::UninitializeBounds(bounds);
+  for (int c = 0; c < 8; ++c)
+  {
+    double p[3];
+    image->TransformIndexToPhysicalPoint(
+      extent[(c & 1) ? 1 : 0], extent[(c & 2) ? 3 : 2], extent[(c & 4) ? 5 : 4], p);
+    for (int a = 0; a < 3; ++a)
+    {
+      bounds[2 * a] = c == 0 ? p[a] : std::min(bounds[2 * a], p[a]);
+      bounds[2 * a + 1] = c == 0 ? p[a] : std::max(bounds[2 * a + 1], p[a]);
+    }
+  }
+  return bounds;
 }
 
 //------------------------------------------------------------------------------
@@ -753,6 +938,10 @@ void vtkAdaptivePreintegratedVolumeMapper::PrintSelf(ostream& os, vtkIndent inde
   os << indent << "PatchSize: " << this->PatchSize << "\n";
   os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "Controller: " << this->Impl->Controller.Get() << "\n";
+  os << indent
+     << "PackageMode: " << (this->PackageMode == FRAGMENT_PACKAGES ? "Fragments" : "Samples")
+     << "\n";
   os << indent << "LastNumberOfSamples: " << this->LastNumberOfSamples << "\n";
   os << indent << "LastRenderSeconds: " << this->LastRenderSeconds << "\n";
 }

@@ -12,7 +12,21 @@
  * (Rendering/Core, namespace apv); this class only adapts VTK's data, camera
  * and volume property to it and draws the result.
  *
- * Input: vtkImageData with one-component point scalars of any numeric type.
+ * Input: vtkImageData with one-component point scalars of any numeric type,
+ * or a vtkPartitionedDataSet / vtkMultiBlockDataSet of such blocks.
+ *
+ * Distributed rendering: with a controller of several processes (the
+ * global vtkMultiProcessController by default, a vtkMPIController under
+ * mpiexec), each process renders the blocks it holds (its blocks, or the
+ * piece of the whole extent that it requests from its input's pipeline),
+ * the ordered sample packages travel to the owners of their image tiles,
+ * are composited there front to back, and the tiles are gathered on
+ * process 0, whose render window shows the image (vtkDistributedVolumeFrame,
+ * apv::DistributedFrame). Every process must render the same number of
+ * frames. The camera, the transfer-function range and the depth
+ * normalisation are the whole volume's on every process. With one process
+ * and a vtkImageData the mapper renders as it always has; a composite
+ * input on one process goes through the distributed frame with one rank.
  * The colour and scalar opacity transfer functions and the scalar opacity
  * unit distance of the vtkVolumeProperty have VTK's meaning, so that at fine
  * sampling the image matches vtkFixedPointVolumeRayCastMapper's. Perspective
@@ -33,7 +47,9 @@
 #include <memory> // For std::unique_ptr
 
 class vtkDataArray;
+class vtkDistributedVolumeFrame;
 class vtkImageData;
+class vtkMultiProcessController;
 class vtkVolumeProperty;
 
 class VTKADAPTIVEVOLUMERENDERING_EXPORT vtkAdaptivePreintegratedVolumeMapper
@@ -223,6 +239,36 @@ public:
   vtkGetMacro(NumberOfThreads, int);
   ///@}
 
+  ///@{
+  /// The processes that render together; by default the global controller
+  /// (vtkMultiProcessController::GetGlobalController()) at construction.
+  /// Null, or a controller of one process, renders alone.
+  void SetController(vtkMultiProcessController* controller);
+  vtkMultiProcessController* GetController();
+  ///@}
+
+  enum PackageModes
+  {
+    SAMPLE_PACKAGES = 0,  ///< send the ordered samples to the tile owner (the paper)
+    FRAGMENT_PACKAGES = 1 ///< composite each package where it is sampled; send one RGBA fragment
+  };
+  ///@{
+  /// How a distributed frame sends a ray's package (default samples). Both
+  /// give the same image up to rounding and early termination (a fragment
+  /// terminates on its own opacity); fragments send 40 bytes per package
+  /// instead of 8 + 16 per sample.
+  vtkSetClampMacro(PackageMode, int, SAMPLE_PACKAGES, FRAGMENT_PACKAGES);
+  vtkGetMacro(PackageMode, int);
+  ///@}
+
+  /// The distributed frame of the last render (its load-balance summary).
+  vtkDistributedVolumeFrame* GetDistributedFrame();
+
+  /// The whole volume's bounds: the union of the blocks of a composite
+  /// input, the whole extent of an image piece.
+  double* GetBounds() override;
+  void GetBounds(double bounds[6]) override { this->Superclass::GetBounds(bounds); }
+
   /// Renders the volume into the renderer's viewport.
   void Render(vtkRenderer* ren, vtkVolume* vol) override;
   void ReleaseGraphicsResources(vtkWindow*) override;
@@ -276,6 +322,9 @@ protected:
   int PatchSize;
   double EarlyTerminationOpacity;
   int NumberOfThreads;
+  int PackageMode;
+
+  int FillInputPortInformation(int port, vtkInformation* info) override;
 
   vtkIdType LastNumberOfSamples;
   vtkIdType LastNumberOfCellVisits;
@@ -294,7 +343,10 @@ private:
   // The stages of one render; each throws std::exception on bad input.
   void UpdateTransferFunction(vtkVolumeProperty* property, const double range[2]);
   void UpdatePatches(vtkImageData* input, vtkDataArray* scalars);
+  struct FrameSettings;
+  FrameSettings PrepareFrame(const double indexToWorld[16], double diagonal);
   void RenderImage(vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars);
+  void RenderDistributed(vtkRenderer* ren, vtkVolume* vol, vtkDataObject* input);
   void DrawImage(vtkRenderer* ren, vtkVolume* vol);
 
   struct Internals;

@@ -10,8 +10,12 @@ target_link_libraries(apvScenes
     nlohmann_json::nlohmann_json zfp::zfp LibArchive::LibArchive apv_warnings)
 
 add_executable(apvRenderVolume apvRenderVolume.cxx)
+# The distributed frame's summary is a private header of the module.
+target_include_directories(apvRenderVolume PRIVATE
+  "${PROJECT_SOURCE_DIR}/Rendering" "${PROJECT_SOURCE_DIR}/Rendering/Core")
 target_link_libraries(apvRenderVolume PRIVATE apvScenes
-  AdaptiveVolume::Rendering VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::IOImage
+  AdaptiveVolume::Rendering VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore
+  VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::IOImage
   VTK::InteractionStyle VTK::CommonSystem VTK::CommonCore apv_warnings)
 vtk_module_autoinit(TARGETS apvRenderVolume MODULES
   VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)

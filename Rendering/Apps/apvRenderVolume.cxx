@@ -13,17 +13,22 @@
 //                   [--fractional-lookup 0|1] [--merge-transparent 0|1]
 //                   [--compositing preintegrated|post-classification]
 //                   [--merging paper|error] [--tolerance-error PER_VOXEL]
-//                   [--depth-slices Q] [--table-size N]
+//                   [--depth-slices Q] [--table-size N] [--package samples|fragments]
+//   mpiexec -n K apvRenderVolume --scene-file JSON ...   (distributed; rank 0 writes)
 //   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
 #include "AtomicFile.h"
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
+#include "vtkDistributedVolumeFrame.h"
 
 #include "vtkCamera.h"
 #include "vtkDataArray.h"
+#include "vtkExtentTranslator.h"
+#include "vtkExtractVOI.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
 #include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
+#include "vtkMPIController.h"
 #include "vtkNew.h"
 #include "vtkPNGWriter.h"
 #include "vtkPointData.h"
@@ -74,8 +79,9 @@ struct Options
   int FractionalLookup = -1; // < 0: the mapper's default
   int MergeTransparent = -1; // < 0: the mapper's default
   std::string Compositing = "preintegrated";
-  int DepthSlices = 0; // 0: the mapper's default (q of PreIntTable[q][n][n])
-  int TableSize = 0;   // 0: the mapper's default (n, the transfer-function entries)
+  int DepthSlices = 0;             // 0: the mapper's default (q of PreIntTable[q][n][n])
+  int TableSize = 0;               // 0: the mapper's default (n, the transfer-function entries)
+  std::string Package = "samples"; // a distributed frame's packages
   bool PrintVolumeInfo = false;
 };
 
@@ -92,7 +98,8 @@ struct Options
        "         [--quantization paper|improved] [--preintegration paper|accurate]\n"
        "         [--patch-size CELLS] [--fractional-lookup 0|1] [--merge-transparent 0|1]\n"
        "         [--compositing preintegrated|post-classification]\n"
-       "         [--depth-slices Q] [--table-size N] [--print-volume-info]\n";
+       "         [--depth-slices Q] [--table-size N] [--package samples|fragments]\n"
+       "         [--print-volume-info]\n";
   std::exit(2);
 }
 
@@ -186,6 +193,8 @@ Options Parse(int argc, char* argv[])
         o.DepthSlices = ToInt(value());
       else if (a == "--table-size")
         o.TableSize = ToInt(value());
+      else if (a == "--package")
+        o.Package = value();
       else if (a == "--print-volume-info")
         o.PrintVolumeInfo = true;
       else
@@ -208,6 +217,8 @@ Options Parse(int argc, char* argv[])
     Usage("--quantization is paper or improved, got '" + o.Quantization + "'");
   if (o.Preintegration != "paper" && o.Preintegration != "accurate")
     Usage("--preintegration is paper or accurate, got '" + o.Preintegration + "'");
+  if (o.Package != "samples" && o.Package != "fragments")
+    Usage("--package takes samples or fragments");
   if (o.DepthSlices < 0 || o.TableSize < 0)
     Usage("--depth-slices and --table-size take a positive number");
   return o;
@@ -242,9 +253,43 @@ void PrintVolumeInfo(vtkImageData* image, int width, int height)
 }
 }
 
+// MPI for the length of main when launched by mpiexec (Open MPI, MPICH and
+// PMIx launchers set these), finalised after every VTK object that used it.
+struct MPISession
+{
+  vtkSmartPointer<vtkMPIController> Controller;
+  MPISession(int* argc, char*** argv)
+  {
+    if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK"))
+    {
+      this->Controller = vtkSmartPointer<vtkMPIController>::New();
+      this->Controller->Initialize(argc, argv);
+      vtkMultiProcessController::SetGlobalController(this->Controller);
+    }
+  }
+  ~MPISession()
+  {
+    if (this->Controller)
+    {
+      vtkMultiProcessController::SetGlobalController(nullptr);
+      this->Controller->Finalize();
+    }
+  }
+  int Rank() const { return this->Controller ? this->Controller->GetLocalProcessId() : 0; }
+  int Size() const { return this->Controller ? this->Controller->GetNumberOfProcesses() : 1; }
+};
+
 int main(int argc, char* argv[])
 {
+  MPISession mpi(&argc, &argv);
+  const int rank = mpi.Rank();
+  const int ranks = mpi.Size();
   const Options options = Parse(argc, argv);
+  // Only the root writes files and reports; the others render their part.
+  if (rank != 0)
+  {
+    std::cout.setstate(std::ios::failbit);
+  }
   try
   {
     apvScenes::Scene scene = options.SceneFile.empty()
@@ -267,9 +312,37 @@ int main(int argc, char* argv[])
     vtkNew<vtkAdaptivePreintegratedVolumeMapper> ours;
     vtkNew<vtkFixedPointVolumeRayCastMapper> fixedPoint;
     vtkNew<vtkGPUVolumeRayCastMapper> gpu;
+    if (ranks > 1 && options.Mapper != "apv")
+    {
+      throw std::runtime_error("only --mapper apv renders distributed (" + std::to_string(ranks) +
+        " processes); run VTK's mappers on one process");
+    }
+    if (options.Mapper == "apv" && ranks > 1)
+    {
+      // This process's piece of the whole extent, as VTK's streaming
+      // pipeline cuts it (neighbouring pieces share a point layer). The
+      // scene is read whole on every process for now; the camera is placed
+      // from the whole volume.
+      vtkNew<vtkExtentTranslator> split;
+      split->SetWholeExtent(scene.Image->GetExtent());
+      split->SetNumberOfPieces(ranks);
+      split->SetPiece(rank);
+      split->SetGhostLevel(0);
+      split->PieceToExtent();
+      vtkNew<vtkExtractVOI> piece;
+      piece->SetInputData(scene.Image);
+      piece->SetVOI(split->GetExtent());
+      piece->Update();
+      vtkNew<vtkImageData> mine;
+      mine->ShallowCopy(piece->GetOutput());
+      ours->SetInputData(mine);
+    }
     if (options.Mapper == "apv")
     {
-      ours->SetInputData(scene.Image);
+      if (ranks == 1)
+      {
+        ours->SetInputData(scene.Image);
+      }
       ours->SetSamplingMethod(options.Sampling == "adaptive"
           ? vtkAdaptivePreintegratedVolumeMapper::ADAPTIVE_SAMPLING
           : vtkAdaptivePreintegratedVolumeMapper::UNIFORM_SAMPLING);
@@ -306,6 +379,9 @@ int main(int argc, char* argv[])
         ours->SetDepthSlices(options.DepthSlices);
       if (options.TableSize > 0)
         ours->SetTransferFunctionSize(options.TableSize);
+      ours->SetPackageMode(options.Package == "fragments"
+          ? vtkAdaptivePreintegratedVolumeMapper::FRAGMENT_PACKAGES
+          : vtkAdaptivePreintegratedVolumeMapper::SAMPLE_PACKAGES);
       volume->SetMapper(ours);
     }
     else
@@ -333,6 +409,10 @@ int main(int argc, char* argv[])
     renderer->SetBackground(0.0, 0.0, 0.0); // a scene file's background is set by PlaceCamera
     renderer->AddVolume(volume);
     vtkNew<vtkRenderWindow> window;
+    if (rank != 0)
+    {
+      window->SetOffScreenRendering(1); // the root shows the image
+    }
     window->SetSize(width, height);
     window->SetMultiSamples(0);
     window->AddRenderer(renderer);
@@ -372,6 +452,14 @@ int main(int argc, char* argv[])
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
 
+    if (rank != 0)
+    {
+      // The root's grab below renders the window once more (VTK's
+      // vtkWindowToImageFilter re-renders before reading the back buffer),
+      // and every process must render as many frames as the root.
+      window->Render();
+      return 0;
+    }
     vtkNew<vtkWindowToImageFilter> grab;
     grab->SetInput(window);
     grab->SetInputBufferTypeToRGB();
@@ -407,6 +495,25 @@ int main(int argc, char* argv[])
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
       std::cout << "depth-slices: " << ours->GetDepthSlicesInUse() << "\n";
       std::cout << "table-size: " << ours->GetTransferFunctionSize() << "\n";
+      if (vtkDistributedVolumeFrame* frame = ours->GetDistributedFrame())
+      {
+        // The last frame's split, over the processes.
+        const vtkDistributedVolumeFrame::Summary& split = frame->GetLastSummary();
+        std::cout << "processes: " << ranks << "\n"
+                  << "package-mode: "
+                  << (ours->GetPackageMode() ==
+                           vtkAdaptivePreintegratedVolumeMapper::FRAGMENT_PACKAGES
+                         ? "fragments"
+                         : "samples")
+                  << "\n"
+                  << "sampling-seconds-min: " << split.SamplingSecondsMin << "\n"
+                  << "sampling-seconds-max: " << split.SamplingSecondsMax << "\n"
+                  << "exchange-seconds-max: " << split.ExchangeSecondsMax << "\n"
+                  << "compositing-seconds-max: " << split.CompositingSecondsMax << "\n"
+                  << "gather-seconds-max: " << split.GatherSecondsMax << "\n"
+                  << "bytes-exchanged: " << split.BytesSent << "\n"
+                  << "bytes-gathered: " << split.GatherBytes << "\n";
+      }
     }
     std::cout << "mapper: " << options.Mapper << "\n"
               << "threads: "

@@ -469,16 +469,47 @@ FrameStatistics DistributedFrame::Render(
   FrameStatistics stats;
   const int rank = comm.GetRank();
   const int ranks = comm.GetSize();
+  // A local phase that throws must not leave the other ranks waiting in the
+  // next exchange: the ranks agree on success first.
+  std::string failure;
+  auto agree = [&](const char* phase)
+  {
+    if (!comm.AllSucceeded(failure.empty()))
+    {
+      throw std::runtime_error(failure.empty()
+          ? std::string("distributed frame: ") + phase + " failed on another process"
+          : failure);
+    }
+  };
   auto start = std::chrono::steady_clock::now();
-  const std::vector<std::vector<std::uint8_t>> outgoing = this->SampleBlocks(blocks, ranks, stats);
+  std::vector<std::vector<std::uint8_t>> outgoing;
+  try
+  {
+    outgoing = this->SampleBlocks(blocks, ranks, stats);
+  }
+  catch (const std::exception& e)
+  {
+    failure = e.what();
+  }
+  agree("sampling");
   stats.SamplingSeconds = Seconds(start);
 
   start = std::chrono::steady_clock::now();
   const std::vector<std::vector<std::uint8_t>> incoming = comm.AllToAll(outgoing);
+  outgoing.clear();
   stats.ExchangeSeconds = Seconds(start);
 
   start = std::chrono::steady_clock::now();
-  const std::vector<std::uint8_t> tiles = this->CompositeTiles(incoming, rank, ranks);
+  std::vector<std::uint8_t> tiles;
+  try
+  {
+    tiles = this->CompositeTiles(incoming, rank, ranks);
+  }
+  catch (const std::exception& e)
+  {
+    failure = e.what();
+  }
+  agree("compositing");
   stats.CompositingSeconds = Seconds(start);
 
   start = std::chrono::steady_clock::now();

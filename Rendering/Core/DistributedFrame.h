@@ -94,6 +94,9 @@ public:
   /// Collective: every rank's bytes, on rank 0 (an empty list elsewhere).
   virtual std::vector<std::vector<std::uint8_t>> GatherToRoot(
     const std::vector<std::uint8_t>& bytes) = 0;
+  /// Collective: whether every rank passes true. A rank whose local phase
+  /// failed says so here, instead of leaving the others waiting.
+  virtual bool AllSucceeded(bool succeeded) = 0;
 };
 
 /// Runs body(first, last) over sub-ranges of [0, count), in parallel or
@@ -150,7 +153,9 @@ public:
   /// (reset to the view's size; pixels outside every tile stay empty).
   void Assemble(const std::vector<std::vector<std::uint8_t>>& tiles, FrameImage& image) const;
 
-  /// All three through `comm`. `image` is filled on rank 0 only.
+  /// All three through `comm`. `image` is filled on rank 0 only. A phase
+  /// that fails on one rank throws on every rank (its message there, "on
+  /// another process" elsewhere), after the ranks have agreed on it.
   template <typename T>
   FrameStatistics Render(
     const std::vector<VolumeBlock<T>>& blocks, FrameCommunicator& comm, FrameImage& image) const;

@@ -1,0 +1,605 @@
+#include "vtkDistributedVolumeFrame.h"
+
+#include "MPIFrameCommunicator.h"
+#include "PatchGrid.h"
+#include "TransferFunctionTable.h"
+
+#include "vtkCommunicator.h"
+#include "vtkCompositeDataSet.h"
+#include "vtkDataArray.h"
+#include "vtkImageData.h"
+#include "vtkMatrix3x3.h"
+#include "vtkMatrix4x4.h"
+#include "vtkMultiProcessController.h"
+#include "vtkObjectFactory.h"
+#include "vtkSmartPointer.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+vtkStandardNewMacro(vtkDistributedVolumeFrame);
+
+namespace
+{
+// What each process tells the others of one block, as doubles.
+struct BlockInfo
+{
+  double FirstPoint[3]; ///< data coordinates of its first point
+  double Spacing[3];
+  double Direction[9];
+  double Cells[3];
+  double ScalarType;
+  double Range[2]; ///< finite range; [+inf, -inf] when none
+};
+constexpr int BlockDoubles = sizeof(BlockInfo) / sizeof(double);
+static_assert(BlockDoubles == 21, "BlockInfo is doubles only");
+
+// What each process tells the others of itself: an error flag, the hash of
+// its host name, and its block count; then its blocks.
+constexpr int HeaderDoubles = 3;
+
+std::uint32_t HostHash()
+{
+  char name[256] = { 0 };
+  if (gethostname(name, sizeof(name) - 1) != 0)
+  {
+    return 0;
+  }
+  // FNV-1a; exact in a double.
+  std::uint32_t h = 2166136261u;
+  for (const char* c = name; *c; ++c)
+  {
+    h = (h ^ static_cast<unsigned char>(*c)) * 16777619u;
+  }
+  return h;
+}
+
+apv::Matrix4 ToArray(vtkMatrix4x4* m)
+{
+  apv::Matrix4 a;
+  std::copy(m->GetData(), m->GetData() + 16, a.begin());
+  return a;
+}
+
+void FromArray(const apv::Matrix4& a, vtkMatrix4x4* m)
+{
+  m->DeepCopy(a.data());
+}
+} // namespace
+
+//------------------------------------------------------------------------------
+struct vtkDistributedVolumeFrame::Internals
+{
+  vtkSmartPointer<vtkMultiProcessController> Controller;
+
+  struct LocalBlock
+  {
+    vtkImageData* Image = nullptr;
+    vtkDataArray* Scalars = nullptr;
+    std::array<int, 3> Offset = { 0, 0, 0 };
+    std::array<int, 3> Cells = { 0, 0, 0 };
+    std::array<bool, 3> SharedUpper = { false, false, false };
+    // Patches, kept from frame to frame while the data do not change.
+    std::unique_ptr<apv::PatchGrid> Patches;
+    vtkDataArray* PatchScalars = nullptr;
+    vtkMTimeType PatchTime = 0;
+    int PatchSize = -1;
+  };
+  std::vector<LocalBlock> Blocks;
+  WholeVolume Whole{};
+  Summary Last;
+
+  int Rank() const { return this->Controller ? this->Controller->GetLocalProcessId() : 0; }
+  int Size() const
+  {
+    return this->Controller ? std::max(1, this->Controller->GetNumberOfProcesses()) : 1;
+  }
+};
+
+//------------------------------------------------------------------------------
+vtkDistributedVolumeFrame::vtkDistributedVolumeFrame()
+  : Impl(new Internals)
+{
+}
+
+vtkDistributedVolumeFrame::~vtkDistributedVolumeFrame() = default;
+
+void vtkDistributedVolumeFrame::SetController(vtkMultiProcessController* controller)
+{
+  if (this->Impl->Controller != controller)
+  {
+    this->Impl->Controller = controller;
+    this->Modified();
+  }
+}
+
+vtkMultiProcessController* vtkDistributedVolumeFrame::GetController() const
+{
+  return this->Impl->Controller;
+}
+
+const vtkDistributedVolumeFrame::Summary& vtkDistributedVolumeFrame::GetLastSummary() const
+{
+  return this->Impl->Last;
+}
+
+//------------------------------------------------------------------------------
+vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
+  vtkDataObject* input, const ScalarSelection& scalarsOf)
+{
+  Internals& impl = *this->Impl;
+  const int rank = impl.Rank();
+  const int size = impl.Size();
+
+  // This process's blocks, and the first problem with them.
+  std::vector<Internals::LocalBlock> blocks;
+  std::vector<double> mine(HeaderDoubles, 0.0);
+  std::string problem;
+  {
+    std::vector<vtkImageData*> images;
+    if (auto* image = vtkImageData::SafeDownCast(input))
+    {
+      images.push_back(image);
+    }
+    else if (vtkCompositeDataSet::SafeDownCast(input))
+    {
+      images = vtkCompositeDataSet::GetDataSets<vtkImageData>(input);
+      if (images.size() != vtkCompositeDataSet::GetDataSets<vtkDataSet>(input).size())
+      {
+        problem = "a composite input may hold only vtkImageData blocks";
+      }
+    }
+    else if (input)
+    {
+      problem = std::string("the input is a ") + input->GetClassName() +
+        ": connect a vtkImageData, vtkPartitionedDataSet or vtkMultiBlockDataSet";
+    }
+    else
+    {
+      problem = "process " + std::to_string(rank) + " has no input";
+    }
+    for (std::size_t b = 0; b < images.size() && problem.empty(); ++b)
+    {
+      vtkImageData* image = images[b];
+      int dims[3];
+      image->GetDimensions(dims);
+      if (dims[0] < 2 || dims[1] < 2 || dims[2] < 2)
+      {
+        continue; // no cell: nothing of the volume here (an empty piece)
+      }
+      int cellFlag = 0;
+      vtkDataArray* scalars = scalarsOf(image, cellFlag);
+      const std::string where =
+        "block " + std::to_string(b) + " of process " + std::to_string(rank);
+      if (!scalars)
+      {
+        problem = where + " has no scalars to render (check the selected array)";
+        break;
+      }
+      if (cellFlag)
+      {
+        problem = where + ": cell scalars are not supported yet; use point scalars";
+        break;
+      }
+      if (scalars->GetNumberOfComponents() != 1)
+      {
+        problem = where + ": array '" + (scalars->GetName() ? scalars->GetName() : "") + "' has " +
+          std::to_string(scalars->GetNumberOfComponents()) +
+          " components; only one-component scalars are supported yet";
+        break;
+      }
+      BlockInfo info;
+      int extent[6];
+      image->GetExtent(extent);
+      double p[3];
+      image->TransformIndexToPhysicalPoint(extent[0], extent[2], extent[4], p);
+      double spacing[3];
+      image->GetSpacing(spacing);
+      for (int a = 0; a < 3; ++a)
+      {
+        info.FirstPoint[a] = p[a];
+        info.Spacing[a] = spacing[a];
+        info.Cells[a] = dims[a] - 1;
+      }
+      std::copy(image->GetDirectionMatrix()->GetData(), image->GetDirectionMatrix()->GetData() + 9,
+        info.Direction);
+      info.ScalarType = scalars->GetDataType();
+      double range[2];
+      scalars->GetFiniteRange(range, 0);
+      info.Range[0] = range[0] <= range[1] ? range[0] : std::numeric_limits<double>::infinity();
+      info.Range[1] = range[0] <= range[1] ? range[1] : -std::numeric_limits<double>::infinity();
+      const double* d = &info.FirstPoint[0];
+      mine.insert(mine.end(), d, d + BlockDoubles);
+      Internals::LocalBlock block;
+      block.Image = image;
+      block.Scalars = scalars;
+      for (int a = 0; a < 3; ++a)
+      {
+        block.Cells[a] = dims[a] - 1;
+      }
+      blocks.push_back(std::move(block));
+    }
+  }
+  mine[0] = problem.empty() ? 0.0 : 1.0;
+  mine[1] = HostHash();
+  mine[2] = problem.empty() ? double(blocks.size()) : 0.0;
+  if (!problem.empty())
+  {
+    mine.resize(HeaderDoubles);
+  }
+
+  // Everybody's, on everybody.
+  std::vector<double> all = mine;
+  std::vector<vtkIdType> lengths(size, vtkIdType(mine.size())), offsets(size, 0);
+  if (size > 1)
+  {
+    const vtkIdType length = vtkIdType(mine.size());
+    if (!impl.Controller->AllGather(&length, lengths.data(), 1))
+    {
+      throw std::runtime_error("distributed render: gathering the block counts failed");
+    }
+    vtkIdType total = 0;
+    for (int r = 0; r < size; ++r)
+    {
+      offsets[r] = total;
+      total += lengths[r];
+    }
+    all.assign(std::size_t(total), 0.0);
+    if (!impl.Controller->AllGatherV(
+          mine.data(), all.data(), vtkIdType(mine.size()), lengths.data(), offsets.data()))
+    {
+      throw std::runtime_error("distributed render: gathering the blocks failed");
+    }
+  }
+
+  // Every process checks the same gathered data, so all reach the same verdict.
+  struct Gathered
+  {
+    int Rank;
+    int Index;
+    BlockInfo Info;
+    std::array<long long, 3> Grid; ///< first point on the common grid
+  };
+  std::vector<Gathered> gathered;
+  int ranksHere = 0;
+  for (int r = 0; r < size; ++r)
+  {
+    const double* header = all.data() + offsets[r];
+    if (header[0] != 0.0)
+    {
+      throw std::runtime_error(problem.empty() ? "distributed render: the input of process " +
+            std::to_string(r) + " is invalid (its error says why)"
+                                               : "distributed render: " + problem);
+    }
+    ranksHere += header[1] == mine[1] ? 1 : 0;
+    const int count = static_cast<int>(header[2]);
+    for (int b = 0; b < count; ++b)
+    {
+      Gathered g;
+      g.Rank = r;
+      g.Index = b;
+      std::copy(header + HeaderDoubles + b * BlockDoubles,
+        header + HeaderDoubles + (b + 1) * BlockDoubles, &g.Info.FirstPoint[0]);
+      gathered.push_back(g);
+    }
+  }
+  if (gathered.empty())
+  {
+    throw std::runtime_error("distributed render: no process holds a block with a cell");
+  }
+  auto name = [](const Gathered& g)
+  { return "block " + std::to_string(g.Index) + " of process " + std::to_string(g.Rank); };
+  const BlockInfo& first = gathered.front().Info;
+  for (const Gathered& g : gathered)
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      if (!(std::fabs(g.Info.Spacing[a] - first.Spacing[a]) <=
+            1e-9 * std::max(std::fabs(first.Spacing[a]), std::fabs(g.Info.Spacing[a]))))
+      {
+        std::ostringstream text;
+        text << "distributed render: " << name(g) << " has spacing " << g.Info.Spacing[0] << " "
+             << g.Info.Spacing[1] << " " << g.Info.Spacing[2] << ", " << name(gathered.front())
+             << " " << first.Spacing[0] << " " << first.Spacing[1] << " " << first.Spacing[2]
+             << ": all blocks must lie on one grid";
+        throw std::runtime_error(text.str());
+      }
+    }
+    for (int k = 0; k < 9; ++k)
+    {
+      if (!(std::fabs(g.Info.Direction[k] - first.Direction[k]) <= 1e-9))
+      {
+        throw std::runtime_error("distributed render: " + name(g) + " and " +
+          name(gathered.front()) + " have different direction matrices");
+      }
+    }
+    if (g.Info.ScalarType != first.ScalarType)
+    {
+      throw std::runtime_error("distributed render: " + name(g) + " and " + name(gathered.front()) +
+        " have scalars of different types");
+    }
+  }
+  // First points on the common grid: D^-1 (p - p0) / spacing, whole numbers.
+  vtkNew<vtkMatrix3x3> inverse;
+  inverse->DeepCopy(first.Direction);
+  inverse->Invert();
+  std::array<long long, 3> lowest = { std::numeric_limits<long long>::max(),
+    std::numeric_limits<long long>::max(), std::numeric_limits<long long>::max() };
+  for (Gathered& g : gathered)
+  {
+    double delta[3], grid[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      delta[a] = g.Info.FirstPoint[a] - first.FirstPoint[a];
+    }
+    inverse->MultiplyPoint(delta, grid);
+    for (int a = 0; a < 3; ++a)
+    {
+      const double steps = grid[a] / first.Spacing[a];
+      const double whole = std::round(steps);
+      if (!(std::fabs(steps - whole) <= 1e-4) || std::fabs(whole) > 1e9)
+      {
+        std::ostringstream text;
+        text << "distributed render: " << name(g) << " starts " << steps
+             << " spacings from the first block along axis " << a
+             << ", not a whole number: the blocks are not on one grid";
+        throw std::runtime_error(text.str());
+      }
+      g.Grid[a] = static_cast<long long>(whole);
+      lowest[a] = std::min(lowest[a], g.Grid[a]);
+    }
+  }
+  WholeVolume whole{};
+  std::array<long long, 3> highest = { 0, 0, 0 };
+  for (Gathered& g : gathered)
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      g.Grid[a] -= lowest[a];
+      highest[a] = std::max(highest[a], g.Grid[a] + static_cast<long long>(g.Info.Cells[a]));
+    }
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    if (highest[a] > std::numeric_limits<int>::max() / 2)
+    {
+      throw std::runtime_error("distributed render: the blocks span more than 2^30 cells");
+    }
+    whole.Cells[a] = static_cast<int>(highest[a]);
+  }
+  // No two blocks share a cell. Shared faces: where one block's upper face
+  // is another's lower face, over a piece of positive area.
+  std::vector<std::array<bool, 3>> shared(gathered.size(), { false, false, false });
+  for (std::size_t i = 0; i < gathered.size(); ++i)
+  {
+    for (std::size_t j = i + 1; j < gathered.size(); ++j)
+    {
+      const Gathered& a = gathered[i];
+      const Gathered& b = gathered[j];
+      long long overlap[3];
+      for (int k = 0; k < 3; ++k)
+      {
+        overlap[k] =
+          std::min(a.Grid[k] + (long long)a.Info.Cells[k], b.Grid[k] + (long long)b.Info.Cells[k]) -
+          std::max(a.Grid[k], b.Grid[k]);
+      }
+      if (overlap[0] > 0 && overlap[1] > 0 && overlap[2] > 0)
+      {
+        throw std::runtime_error("distributed render: " + name(a) + " and " + name(b) +
+          " overlap (they share cells, not just a face)");
+      }
+      for (int k = 0; k < 3; ++k)
+      {
+        const int u = (k + 1) % 3, v = (k + 2) % 3;
+        if (overlap[k] == 0 && overlap[u] > 0 && overlap[v] > 0)
+        {
+          // Touching along axis k: the lower one shares its upper face.
+          (a.Grid[k] < b.Grid[k] ? shared[i] : shared[j])[k] = true;
+        }
+      }
+    }
+  }
+
+  // The whole volume's index space: its first point is the lowest grid point.
+  vtkNew<vtkMatrix4x4> indexToPhysical;
+  for (int r = 0; r < 3; ++r)
+  {
+    double origin = first.FirstPoint[r];
+    for (int c = 0; c < 3; ++c)
+    {
+      const double column = first.Direction[3 * r + c] * first.Spacing[c];
+      indexToPhysical->SetElement(r, c, column);
+      origin += column * double(lowest[c]);
+    }
+    indexToPhysical->SetElement(r, 3, origin);
+  }
+  whole.IndexToPhysical = ToArray(indexToPhysical);
+  whole.Range[0] = std::numeric_limits<double>::infinity();
+  whole.Range[1] = -std::numeric_limits<double>::infinity();
+  for (const Gathered& g : gathered)
+  {
+    whole.Range[0] = std::min(whole.Range[0], g.Info.Range[0]);
+    whole.Range[1] = std::max(whole.Range[1], g.Info.Range[1]);
+  }
+  if (!(whole.Range[0] <= whole.Range[1]))
+  {
+    throw std::runtime_error("distributed render: the scalars hold no finite value on any "
+                             "process: nothing to render");
+  }
+  whole.RanksOnThisNode = std::max(1, ranksHere);
+  whole.ScalarType = static_cast<int>(first.ScalarType);
+  whole.NumberOfBlocks = static_cast<int>(gathered.size());
+  whole.NumberOfLocalBlocks = static_cast<int>(blocks.size());
+
+  // Keep the patches of blocks that did not change.
+  std::size_t local = 0;
+  for (std::size_t i = 0; i < gathered.size(); ++i)
+  {
+    if (gathered[i].Rank != rank)
+    {
+      continue;
+    }
+    Internals::LocalBlock& block = blocks[local++];
+    for (int a = 0; a < 3; ++a)
+    {
+      block.Offset[a] = static_cast<int>(gathered[i].Grid[a]);
+    }
+    block.SharedUpper = shared[i];
+    for (Internals::LocalBlock& old : impl.Blocks)
+    {
+      if (old.Image == block.Image && old.Patches && old.PatchScalars == block.Scalars &&
+        old.Cells == block.Cells)
+      {
+        block.Patches = std::move(old.Patches);
+        block.PatchScalars = old.PatchScalars;
+        block.PatchTime = old.PatchTime;
+        block.PatchSize = old.PatchSize;
+        break;
+      }
+    }
+  }
+  impl.Blocks = std::move(blocks);
+  impl.Whole = whole;
+  return whole;
+}
+
+//------------------------------------------------------------------------------
+void vtkDistributedVolumeFrame::UpdatePatches(int patchSize, const apv::TransferFunctionTable& tf)
+{
+  for (Internals::LocalBlock& block : this->Impl->Blocks)
+  {
+    const bool stale = !block.Patches || block.PatchScalars != block.Scalars ||
+      block.PatchTime < block.Scalars->GetMTime() || block.PatchSize != patchSize;
+    if (stale)
+    {
+      block.Patches.reset(new apv::PatchGrid(block.Cells, patchSize));
+      const std::array<std::ptrdiff_t, 3> strides = { 1, block.Cells[0] + 1,
+        static_cast<std::ptrdiff_t>(block.Cells[0] + 1) * (block.Cells[1] + 1) };
+      switch (block.Scalars->GetDataType())
+      {
+        vtkTemplateMacro(block.Patches->ComputeStatistics(apv::PatchView<VTK_TT>{
+          static_cast<const VTK_TT*>(block.Scalars->GetVoidPointer(0)), strides, block.Cells }));
+        default:
+          throw std::runtime_error(
+            std::string("unsupported scalar type ") + block.Scalars->GetDataTypeAsString());
+      }
+      block.PatchScalars = block.Scalars;
+      block.PatchTime = block.Scalars->GetMTime();
+      block.PatchSize = patchSize;
+    }
+    block.Patches->SetSharedUpperFaces(block.SharedUpper);
+    // Cheap (one query per patch), and the transfer function may have changed.
+    block.Patches->ComputeVisibility(
+      [&tf](double lo, double hi) { return tf.RangeHasOpacity(lo, hi); });
+  }
+}
+
+//------------------------------------------------------------------------------
+apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
+  const apv::RaySettings& settings, const apv::Compositor& compositor, apv::PackageMode mode,
+  int tileSize, const apv::ParallelFor& parallel, apv::FrameImage& image,
+  apv::Footprint* footprintOut)
+{
+  Internals& impl = *this->Impl;
+  const int size = impl.Size();
+  // The root's camera and image size, for every process.
+  Camera view = camera;
+  if (size > 1)
+  {
+    double message[34];
+    std::copy(view.WorldToNDC.begin(), view.WorldToNDC.end(), message);
+    std::copy(view.VolumeMatrix.begin(), view.VolumeMatrix.end(), message + 16);
+    message[32] = view.Width;
+    message[33] = view.Height;
+    if (!impl.Controller->Broadcast(message, 34, 0))
+    {
+      throw std::runtime_error("distributed render: broadcasting the camera failed");
+    }
+    std::copy(message, message + 16, view.WorldToNDC.begin());
+    std::copy(message + 16, message + 32, view.VolumeMatrix.begin());
+    view.Width = static_cast<int>(message[32]);
+    view.Height = static_cast<int>(message[33]);
+  }
+
+  vtkNew<vtkMatrix4x4> worldToNDC, ndcToWorld, indexToNDC, ndcToIndex, volume, indexToPhysical;
+  FromArray(view.WorldToNDC, worldToNDC);
+  FromArray(view.VolumeMatrix, volume);
+  FromArray(impl.Whole.IndexToPhysical, indexToPhysical);
+  vtkMatrix4x4::Invert(worldToNDC, ndcToWorld);
+  vtkMatrix4x4::Multiply4x4(volume, indexToPhysical, indexToNDC);
+  vtkMatrix4x4::Multiply4x4(worldToNDC, indexToNDC, indexToNDC);
+  vtkMatrix4x4::Invert(indexToNDC, ndcToIndex);
+  const apv::CameraRays rays(
+    ToArray(ndcToWorld), ToArray(ndcToIndex), ToArray(indexToNDC), view.Width, view.Height);
+  const apv::Footprint footprint = rays.Cover({ 0.0, 0.0, 0.0 },
+    { double(impl.Whole.Cells[0]), double(impl.Whole.Cells[1]), double(impl.Whole.Cells[2]) });
+  if (footprintOut)
+  {
+    *footprintOut = footprint;
+  }
+  const apv::DistributedFrame frame(
+    rays, footprint.Pixels, tileSize, settings, compositor, mode, parallel);
+
+  apv::MPIFrameCommunicator comm(impl.Controller && size > 1 ? impl.Controller.Get() : nullptr);
+  apv::FrameStatistics stats;
+  auto render = [&](auto* tag)
+  {
+    using T = std::remove_pointer_t<decltype(tag)>;
+    std::vector<apv::VolumeBlock<T>> blocks;
+    for (const Internals::LocalBlock& b : impl.Blocks)
+    {
+      const std::array<std::ptrdiff_t, 3> strides = { 1, b.Cells[0] + 1,
+        static_cast<std::ptrdiff_t>(b.Cells[0] + 1) * (b.Cells[1] + 1) };
+      blocks.push_back({ apv::PatchView<T>{
+                           static_cast<const T*>(b.Scalars->GetVoidPointer(0)), strides, b.Cells },
+        b.Offset, b.Patches.get() });
+    }
+    stats = frame.Render(blocks, comm, image);
+  };
+  switch (impl.Whole.ScalarType)
+  {
+    vtkTemplateMacro(render(static_cast<VTK_TT*>(nullptr)));
+    default:
+      throw std::runtime_error("distributed render: unsupported scalar type");
+  }
+
+  // The load-balance figures, on every process.
+  double minimum[1] = { stats.SamplingSeconds },
+         maximum[5] = { stats.SamplingSeconds, stats.ExchangeSeconds, stats.CompositingSeconds,
+           stats.GatherSeconds, 0.0 };
+  double sums[3] = { double(stats.Samples), double(stats.BytesSent), double(stats.GatherBytes) };
+  if (size > 1)
+  {
+    double reduced[5];
+    impl.Controller->AllReduce(minimum, reduced, 1, vtkCommunicator::MIN_OP);
+    minimum[0] = reduced[0];
+    impl.Controller->AllReduce(maximum, reduced, 5, vtkCommunicator::MAX_OP);
+    std::copy(reduced, reduced + 5, maximum);
+    impl.Controller->AllReduce(sums, reduced, 3, vtkCommunicator::SUM_OP);
+    std::copy(reduced, reduced + 3, sums);
+  }
+  impl.Last.SamplingSecondsMin = minimum[0];
+  impl.Last.SamplingSecondsMax = maximum[0];
+  impl.Last.ExchangeSecondsMax = maximum[1];
+  impl.Last.CompositingSecondsMax = maximum[2];
+  impl.Last.GatherSecondsMax = maximum[3];
+  impl.Last.Samples = sums[0];
+  impl.Last.BytesSent = sums[1];
+  impl.Last.GatherBytes = sums[2];
+  return stats;
+}
+
+//------------------------------------------------------------------------------
+void vtkDistributedVolumeFrame::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "Controller: " << this->Impl->Controller.Get() << "\n";
+  os << indent << "LocalBlocks: " << this->Impl->Blocks.size() << "\n";
+}

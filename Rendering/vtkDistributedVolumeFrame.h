@@ -1,0 +1,133 @@
+/**
+ * @class vtkDistributedVolumeFrame
+ * @brief The VTK side of a sort-last frame over the processes of a
+ * vtkMultiProcessController: finds the blocks of the volume this process
+ * holds, checks them against every other process's, derives the whole
+ * volume that they form, and runs apv::DistributedFrame over MPI.
+ *
+ * Input: one vtkImageData (a piece of VTK's extent-split streaming
+ * pipeline) or a vtkPartitionedDataSet / vtkMultiBlockDataSet of
+ * vtkImageData blocks (nested composites are flattened). Blocks must lie on
+ * one grid (same spacing and direction, first points a whole number of
+ * spacings apart), may share their boundary point layer, and must not share
+ * cells. The whole volume is their union: its geometry is the same on every
+ * process whatever each holds.
+ *
+ * Every step that talks to other processes is collective, and every check
+ * is made on data all processes have gathered: bad input on one process is
+ * an error on all of them (a std::runtime_error), never a hang.
+ *
+ * The mapper (vtkAdaptivePreintegratedVolumeMapper) owns one and calls
+ * Prepare, UpdatePatches and Render in turn; the numerics are the core's.
+ */
+#ifndef vtkDistributedVolumeFrame_h
+#define vtkDistributedVolumeFrame_h
+
+#include "vtkAdaptiveVolumeRenderingModule.h" // For export macro
+#include "vtkObject.h"
+
+#include "CameraRays.h"       // For apv::Matrix4
+#include "DistributedFrame.h" // For apv::FrameStatistics
+
+#include <array>      // For std::array
+#include <functional> // For std::function
+#include <memory>     // For std::unique_ptr
+
+class vtkDataArray;
+class vtkDataObject;
+class vtkImageData;
+class vtkMultiProcessController;
+
+namespace apv
+{
+class Compositor;
+class TransferFunctionTable;
+struct RaySettings;
+}
+
+class VTKADAPTIVEVOLUMERENDERING_EXPORT vtkDistributedVolumeFrame : public vtkObject
+{
+public:
+  static vtkDistributedVolumeFrame* New();
+  vtkTypeMacro(vtkDistributedVolumeFrame, vtkObject);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  /// The processes of the frame; null (the default) is this process alone.
+  void SetController(vtkMultiProcessController* controller);
+  vtkMultiProcessController* GetController() const;
+
+  /// What every process agrees on after Prepare.
+  struct WholeVolume
+  {
+    /// Cells per axis of the union of the blocks.
+    std::array<int, 3> Cells;
+    /// Whole-volume index (0 at its first point) to data coordinates.
+    apv::Matrix4 IndexToPhysical;
+    /// The finite range of the scalars over every block of every process.
+    double Range[2];
+    /// Processes of the frame on this host (for the thread count).
+    int RanksOnThisNode;
+    int ScalarType;
+    /// Blocks over all processes, and on this one.
+    int NumberOfBlocks;
+    int NumberOfLocalBlocks;
+  };
+
+  /// The scalars a block is rendered with (the mapper's array selection);
+  /// null when it has none. `cellFlag` is set for cell data.
+  using ScalarSelection = std::function<vtkDataArray*(vtkImageData* block, int& cellFlag)>;
+
+  /// Collective. Gathers the blocks' geometry, checks it and derives the
+  /// whole volume. Throws std::runtime_error on every process when the
+  /// input of any is bad (the message names the problem on the process
+  /// that has it, and that process elsewhere).
+  WholeVolume Prepare(vtkDataObject* input, const ScalarSelection& scalars);
+
+  /// Local. (Re)computes the local blocks' patches (statistics when the
+  /// data or the patch size change, visibility with the transfer function).
+  void UpdatePatches(int patchSize, const apv::TransferFunctionTable& tf);
+
+  /// Collective. Renders the frame: the camera is the root's (broadcast,
+  /// so that every process casts the same rays whatever its own camera
+  /// says). The image is filled on the root only (process 0);
+  /// `footprint` gets where the whole volume lands in it.
+  struct Camera
+  {
+    apv::Matrix4 WorldToNDC;   ///< composite projection
+    apv::Matrix4 VolumeMatrix; ///< the vtkVolume's, data to world
+    int Width;
+    int Height;
+  };
+  apv::FrameStatistics Render(const Camera& camera, const apv::RaySettings& settings,
+    const apv::Compositor& compositor, apv::PackageMode mode, int tileSize,
+    const apv::ParallelFor& parallel, apv::FrameImage& image, apv::Footprint* footprint = nullptr);
+
+  /// The range over processes of the last frame's sampling seconds (the
+  /// paper's load-balance figure), and the sums of bytes; after Render, on
+  /// every process.
+  struct Summary
+  {
+    double SamplingSecondsMin = 0.0;
+    double SamplingSecondsMax = 0.0;
+    double ExchangeSecondsMax = 0.0;
+    double CompositingSecondsMax = 0.0;
+    double GatherSecondsMax = 0.0;
+    double Samples = 0.0;
+    double BytesSent = 0.0;
+    double GatherBytes = 0.0;
+  };
+  const Summary& GetLastSummary() const;
+
+protected:
+  vtkDistributedVolumeFrame();
+  ~vtkDistributedVolumeFrame() override;
+
+private:
+  vtkDistributedVolumeFrame(const vtkDistributedVolumeFrame&) = delete;
+  void operator=(const vtkDistributedVolumeFrame&) = delete;
+
+  struct Internals;
+  std::unique_ptr<Internals> Impl;
+};
+
+#endif

@@ -1,0 +1,51 @@
+# Distributed rendering under mpiexec (label: mpi). Every run has a timeout:
+# a hang is a bug, and the timeout is how the suite finds it.
+add_executable(apvDistributedTest TestDistributedRendering.cxx)
+target_include_directories(apvDistributedTest PRIVATE
+  "${PROJECT_SOURCE_DIR}/Rendering" "${PROJECT_SOURCE_DIR}/Rendering/Core")
+target_link_libraries(apvDistributedTest PRIVATE AdaptiveVolume::Rendering
+  VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore VTK::RenderingOpenGL2
+  VTK::RenderingVolumeOpenGL2 VTK::CommonDataModel apv_warnings)
+vtk_module_autoinit(TARGETS apvDistributedTest MODULES VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2)
+
+set(mpirun "${APV_MPIEXEC}" --allow-run-as-root --oversubscribe)
+# The same image at every process count, for each package mode and sampling
+# method: 12 blocks of unequal sizes, dealt round robin (1, 2, 3, 4 and 8
+# processes: 12 is not a multiple of 8, so some hold one block, some two).
+foreach(np 1 2 3 4 8)
+  foreach(package samples fragments)
+    foreach(sampling adaptive uniform)
+      add_test(NAME MPI.SameImage.np${np}.${package}.${sampling}
+        COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvDistributedTest>
+          --package ${package} --sampling ${sampling})
+    endforeach()
+  endforeach()
+endforeach()
+# One piece per process from VTK's extent-split pipeline.
+foreach(np 2 3)
+  add_test(NAME MPI.Pieces.np${np}
+    COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvDistributedTest> --input pieces --frames 2)
+endforeach()
+# Empty cases: a process without a block (3 blocks on 4 processes), rays
+# that miss (most of the image), and a volume made transparent.
+add_test(NAME MPI.AProcessWithoutBlocks
+  COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvDistributedTest> --blocks 3)
+add_test(NAME MPI.TransparentVolume
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --transparent 1)
+# Bad input on one process is an error on every process, and no hang.
+foreach(bad spacing overlap)
+  add_test(NAME MPI.BadInput.${bad}
+    COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --bad ${bad} --frames 2)
+endforeach()
+# No hang: 20 consecutive 2-process renders, each under its own timeout
+# (the slow variant: 100 under a second job loading both cores).
+add_test(NAME MPI.NoHang
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/no-hang.sh" 20 0 ${mpirun} -np 2
+    $<TARGET_FILE:apvDistributedTest> --frames 3)
+add_test(NAME MPI.NoHangUnderLoad
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/no-hang.sh" 100 1 ${mpirun} -np 2
+    $<TARGET_FILE:apvDistributedTest> --frames 3)
+get_property(mpi_tests DIRECTORY PROPERTY TESTS)
+set_tests_properties(${mpi_tests} PROPERTIES LABELS mpi TIMEOUT 120)
+set_tests_properties(MPI.NoHang PROPERTIES TIMEOUT 900)
+set_tests_properties(MPI.NoHangUnderLoad PROPERTIES LABELS "mpi;slow" TIMEOUT 3600)

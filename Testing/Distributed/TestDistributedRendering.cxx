@@ -1,0 +1,396 @@
+// Distributed rendering under mpiexec (ctest label mpi). Every process
+// builds the same analytic volume, keeps the blocks dealt to it, and renders
+// with vtkAdaptivePreintegratedVolumeMapper over the global vtkMPIController.
+// Process 0 then renders the same blocks alone, and the whole volume alone,
+// and compares:
+//   apvDistributedTest [--package samples|fragments] [--sampling adaptive|uniform]
+//     [--input blocks|pieces] [--blocks N] [--frames N] [--transparent]
+//     [--bad spacing|overlap|none]
+// Exit status 0 when every check passed on every process.
+#include "vtkAdaptivePreintegratedVolumeMapper.h"
+#include "vtkDistributedVolumeFrame.h"
+
+#include "vtkCallbackCommand.h"
+#include "vtkCamera.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkFloatArray.h"
+#include "vtkImageData.h"
+#include "vtkMPIController.h"
+#include "vtkNew.h"
+#include "vtkPartitionedDataSet.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPointData.h"
+#include "vtkRTAnalyticSource.h"
+#include "vtkRenderWindow.h"
+#include "vtkRenderer.h"
+#include "vtkSmartPointer.h"
+#include "vtkTrivialProducer.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace
+{
+struct Options
+{
+  std::string Package = "samples";
+  std::string Sampling = "adaptive";
+  std::string Input = "blocks";
+  std::string Bad = "none";
+  int Blocks = 12;
+  int Frames = 1;
+  bool Transparent = false;
+};
+
+// The whole volume: 49 x 41 x 37 points of a smooth field with structure
+// at several scales, spacing (0.9, 1.1, 1), origin (-3, 2, 5).
+constexpr int Points[3] = { 49, 41, 37 };
+
+float Field(int i, int j, int k)
+{
+  return static_cast<float>(0.5 +
+    0.25 * std::sin(0.27 * i + 0.11 * j) * std::cos(0.17 * k - 0.13 * i) +
+    0.2 * std::sin(0.05 * (i + 2 * j + 3 * k)));
+}
+
+vtkSmartPointer<vtkImageData> Block(const int extent[6], const double spacing[3])
+{
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetExtent(const_cast<int*>(extent));
+  image->SetOrigin(-3.0, 2.0, 5.0);
+  image->SetSpacing(const_cast<double*>(spacing));
+  vtkNew<vtkFloatArray> values;
+  values->SetName("field");
+  values->SetNumberOfTuples(vtkIdType(extent[1] - extent[0] + 1) * (extent[3] - extent[2] + 1) *
+    (extent[5] - extent[4] + 1));
+  vtkIdType n = 0;
+  for (int k = extent[4]; k <= extent[5]; ++k)
+  {
+    for (int j = extent[2]; j <= extent[3]; ++j)
+    {
+      for (int i = extent[0]; i <= extent[1]; ++i)
+      {
+        values->SetValue(n++, Field(i, j, k));
+      }
+    }
+  }
+  image->GetPointData()->SetScalars(values);
+  return image;
+}
+
+// The blocks: cuts of unequal sizes along each axis (point indices), so
+// that neighbours share a point layer.
+std::vector<std::array<int, 6>> BlockExtents(int count)
+{
+  const std::vector<int> xs = { 0, 11, 29, 48 }, ys = { 0, 17, 40 }, zs = { 0, 13, 36 };
+  std::vector<std::array<int, 6>> all;
+  for (std::size_t k = 0; k + 1 < zs.size(); ++k)
+  {
+    for (std::size_t j = 0; j + 1 < ys.size(); ++j)
+    {
+      for (std::size_t i = 0; i + 1 < xs.size(); ++i)
+      {
+        all.push_back({ xs[i], xs[i + 1], ys[j], ys[j + 1], zs[k], zs[k + 1] });
+      }
+    }
+  }
+  if (count < int(all.size()))
+  {
+    // Fewer blocks: merge along x and y into slabs, then keep `count` of
+    // them (the rest of the volume is absent).
+    all.resize(std::max(1, count));
+  }
+  return all;
+}
+
+struct Render
+{
+  vtkNew<vtkRenderWindow> Window;
+  vtkNew<vtkRenderer> Renderer;
+  vtkNew<vtkAdaptivePreintegratedVolumeMapper> Mapper;
+  vtkNew<vtkVolume> Volume;
+  int Errors = 0;
+
+  // The transfer functions span [lo, hi] of the scalars.
+  Render(const Options& o, vtkMultiProcessController* controller, double lo = 0.0, double hi = 1.0)
+  {
+    auto at = [lo, hi](double x) { return lo + x * (hi - lo); };
+    this->Window->SetOffScreenRendering(1);
+    this->Window->SetSize(96, 80);
+    this->Window->SetMultiSamples(0);
+    this->Window->AddRenderer(this->Renderer);
+    this->Renderer->SetBackground(0.0, 0.0, 0.0);
+    this->Mapper->SetController(controller);
+    this->Mapper->SetNumberOfThreads(1);
+    this->Mapper->SetSamplingMethod(o.Sampling == "uniform"
+        ? vtkAdaptivePreintegratedVolumeMapper::UNIFORM_SAMPLING
+        : vtkAdaptivePreintegratedVolumeMapper::ADAPTIVE_SAMPLING);
+    this->Mapper->SetPackageMode(o.Package == "fragments"
+        ? vtkAdaptivePreintegratedVolumeMapper::FRAGMENT_PACKAGES
+        : vtkAdaptivePreintegratedVolumeMapper::SAMPLE_PACKAGES);
+    vtkNew<vtkColorTransferFunction> color;
+    color->AddRGBPoint(at(0.0), 0.1, 0.2, 1.0);
+    color->AddRGBPoint(at(0.6), 1.0, 0.6, 0.2);
+    color->AddRGBPoint(at(1.0), 1.0, 1.0, 1.0);
+    vtkNew<vtkPiecewiseFunction> opacity;
+    opacity->AddPoint(at(0.0), 0.0);
+    opacity->AddPoint(at(0.35), 0.0);
+    opacity->AddPoint(at(1.0), o.Transparent ? 0.0 : 0.5);
+    vtkNew<vtkVolumeProperty> property;
+    property->SetColor(color);
+    property->SetScalarOpacity(opacity);
+    property->SetScalarOpacityUnitDistance(2.0);
+    property->SetInterpolationTypeToLinear();
+    this->Volume->SetMapper(this->Mapper);
+    this->Volume->SetProperty(property);
+    this->Renderer->AddVolume(this->Volume);
+    vtkCamera* camera = this->Renderer->GetActiveCamera();
+    camera->SetFocalPoint(18.6, 24.0, 23.0);
+    camera->SetPosition(18.6 + 70.0, 24.0 + 45.0, 23.0 + 80.0);
+    camera->SetViewUp(0.0, 1.0, 0.0);
+    camera->SetViewAngle(30.0);
+    camera->SetClippingRange(20.0, 250.0);
+    vtkNew<vtkCallbackCommand> onError;
+    onError->SetClientData(&this->Errors);
+    onError->SetCallback(
+      [](vtkObject*, unsigned long, void* count, void* message)
+      {
+        ++*static_cast<int*>(count);
+        std::fprintf(stderr, "error: %s\n", message ? static_cast<const char*>(message) : "");
+      });
+    this->Mapper->AddObserver(vtkCommand::ErrorEvent, onError);
+  }
+
+  std::vector<float> Frame(int frame)
+  {
+    this->Renderer->GetActiveCamera()->Azimuth(frame == 0 ? 0.0 : 7.0);
+    this->Window->Render();
+    vtkNew<vtkImageData> image;
+    std::vector<float> rgba;
+    if (this->Mapper->GetResultImage(image))
+    {
+      auto* values = vtkFloatArray::SafeDownCast(image->GetPointData()->GetArray("RGBA"));
+      rgba.assign(values->GetPointer(0), values->GetPointer(0) + 4 * values->GetNumberOfTuples());
+    }
+    return rgba;
+  }
+};
+
+double MaxDifference(const std::vector<float>& a, const std::vector<float>& b)
+{
+  if (a.size() != b.size())
+  {
+    return INFINITY;
+  }
+  double d = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+  {
+    d = std::max(d, double(std::fabs(a[i] - b[i])));
+  }
+  return d;
+}
+
+double Rms(const std::vector<float>& a, const std::vector<float>& b)
+{
+  double s = 0.0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+  {
+    s += double(a[i] - b[i]) * double(a[i] - b[i]);
+  }
+  return a.empty() ? INFINITY : std::sqrt(s / a.size());
+}
+
+double MaxAlpha(const std::vector<float>& a)
+{
+  double m = 0.0;
+  for (std::size_t i = 3; i < a.size(); i += 4)
+  {
+    m = std::max(m, double(a[i]));
+  }
+  return m;
+}
+} // namespace
+
+int main(int argc, char* argv[])
+{
+  vtkNew<vtkMPIController> controller;
+  controller->Initialize(&argc, &argv);
+  vtkMultiProcessController::SetGlobalController(controller);
+  const int rank = controller->GetLocalProcessId();
+  const int ranks = controller->GetNumberOfProcesses();
+
+  Options o;
+  for (int a = 1; a + 1 < argc; a += 2)
+  {
+    const std::string key = argv[a], value = argv[a + 1];
+    if (key == "--package")
+      o.Package = value;
+    else if (key == "--sampling")
+      o.Sampling = value;
+    else if (key == "--input")
+      o.Input = value;
+    else if (key == "--bad")
+      o.Bad = value;
+    else if (key == "--blocks")
+      o.Blocks = std::atoi(value.c_str());
+    else if (key == "--frames")
+      o.Frames = std::atoi(value.c_str());
+    else if (key == "--transparent")
+      o.Transparent = value == "1";
+    else
+    {
+      std::fprintf(stderr, "unknown option %s\n", key.c_str());
+      controller->Finalize();
+      return 2;
+    }
+  }
+
+  const double spacing[3] = { 0.9, 1.1, 1.0 };
+  const std::vector<std::array<int, 6>> extents = BlockExtents(o.Blocks);
+  int failures = 0;
+  auto check = [&](bool ok, const std::string& what)
+  {
+    if (!ok)
+    {
+      ++failures;
+    }
+    std::printf("rank %d: %s: %s\n", rank, ok ? "ok" : "FAILED", what.c_str());
+    std::fflush(stdout);
+  };
+
+  // Pieces: VTK's wavelet source, which produces any extent it is asked
+  // for; each process requests its piece through the mapper.
+  vtkNew<vtkRTAnalyticSource> wavelet;
+  wavelet->SetWholeExtent(0, Points[0] - 1, 0, Points[1] - 1, 0, Points[2] - 1);
+  wavelet->SetCenter(20.0, 18.0, 15.0);
+  double lo = 0.0, hi = 1.0;
+  if (o.Input == "pieces")
+  {
+    vtkNew<vtkRTAnalyticSource> probe;
+    probe->SetWholeExtent(0, Points[0] - 1, 0, Points[1] - 1, 0, Points[2] - 1);
+    probe->SetCenter(20.0, 18.0, 15.0);
+    probe->Update();
+    double range[2];
+    probe->GetOutput()->GetPointData()->GetScalars()->GetRange(range);
+    lo = range[0];
+    hi = range[1];
+  }
+  Render distributed(o, controller, lo, hi);
+  vtkNew<vtkPartitionedDataSet> mine;
+  if (o.Input == "pieces")
+  {
+    distributed.Mapper->SetInputConnection(wavelet->GetOutputPort());
+  }
+  else
+  {
+    for (std::size_t b = rank; b < extents.size(); b += ranks)
+    {
+      std::array<int, 6> e = extents[b];
+      double s[3] = { spacing[0], spacing[1], spacing[2] };
+      if (o.Bad == "spacing" && rank == 1)
+      {
+        s[0] *= 1.01;
+      }
+      if (o.Bad == "overlap" && rank == 1)
+      {
+        e = extents[0]; // process 0 holds block 0 too
+      }
+      mine->SetPartition(mine->GetNumberOfPartitions(), Block(e.data(), s));
+    }
+    distributed.Mapper->SetInputDataObject(mine);
+  }
+
+  std::vector<std::vector<float>> frames;
+  for (int f = 0; f < o.Frames; ++f)
+  {
+    frames.push_back(distributed.Frame(f));
+  }
+
+  if (o.Bad != "none")
+  {
+    // Every process reports the error, and none hangs (the test's timeout).
+    check(distributed.Errors == o.Frames,
+      "bad input (" + o.Bad + ") is an error on every process (" +
+        std::to_string(distributed.Errors) + " errors for " + std::to_string(o.Frames) +
+        " frames)");
+  }
+  else
+  {
+    check(distributed.Errors == 0, "no error");
+    if (rank == 0)
+    {
+      const vtkDistributedVolumeFrame::Summary& s =
+        distributed.Mapper->GetDistributedFrame()->GetLastSummary();
+      std::printf("rank 0: %d processes, sampling %.4f-%.4f s, exchange %.4f s, compositing %.4f "
+                  "s, gather %.4f s, %.0f samples, %.0f bytes exchanged, %.0f bytes gathered\n",
+        ranks, s.SamplingSecondsMin, s.SamplingSecondsMax, s.ExchangeSecondsMax,
+        s.CompositingSecondsMax, s.GatherSecondsMax, s.Samples, s.BytesSent, s.GatherBytes);
+
+      // The same blocks (or the whole volume), on this process alone.
+      Render alone(o, nullptr, lo, hi);
+      vtkNew<vtkPartitionedDataSet> all;
+      for (const std::array<int, 6>& e : extents)
+      {
+        all->SetPartition(all->GetNumberOfPartitions(), Block(e.data(), spacing));
+      }
+      auto whole = Block(
+        std::array<int, 6>{ 0, Points[0] - 1, 0, Points[1] - 1, 0, Points[2] - 1 }.data(), spacing);
+      Render serial(o, nullptr, lo, hi);
+      vtkNew<vtkRTAnalyticSource> wholeWavelet;
+      wholeWavelet->SetWholeExtent(0, Points[0] - 1, 0, Points[1] - 1, 0, Points[2] - 1);
+      wholeWavelet->SetCenter(20.0, 18.0, 15.0);
+      if (o.Input == "pieces")
+      {
+        wholeWavelet->Update();
+        serial.Mapper->SetInputData(wholeWavelet->GetOutput());
+      }
+      else
+      {
+        serial.Mapper->SetInputData(whole);
+      }
+      if (o.Input == "blocks")
+      {
+        alone.Mapper->SetInputDataObject(all);
+      }
+      for (int f = 0; f < o.Frames; ++f)
+      {
+        const std::vector<float> reference = serial.Frame(f);
+        if (o.Transparent)
+        {
+          check(!frames[f].empty() && MaxAlpha(frames[f]) == 0.0, "a transparent volume is black");
+          continue;
+        }
+        check(MaxAlpha(reference) > 0.3, "the scene shows something");
+        if (o.Input == "blocks")
+        {
+          const std::vector<float> one = alone.Frame(f);
+          const double d = MaxDifference(one, frames[f]);
+          check(d <= 1e-5,
+            "frame " + std::to_string(f) + " on " + std::to_string(ranks) +
+              " processes equals the same blocks on one: max difference " + std::to_string(d));
+        }
+        if (int(extents.size()) < 12 && o.Input == "blocks")
+        {
+          continue; // a part of the volume: not comparable with the whole
+        }
+        // Block faces are sampled: the whole volume's image differs by the
+        // sampler's discretisation error at the faces (rms 2e-5 in the
+        // core's test).
+        const double rms = Rms(reference, frames[f]);
+        check(rms <= 2e-4,
+          "frame " + std::to_string(f) + " is close to the whole volume rendered alone: rms " +
+            std::to_string(rms) + ", max " + std::to_string(MaxDifference(reference, frames[f])));
+      }
+    }
+  }
+  int total = 0;
+  controller->AllReduce(&failures, &total, 1, vtkCommunicator::SUM_OP);
+  controller->Finalize();
+  return total == 0 ? 0 : 1;
+}
