@@ -406,7 +406,8 @@ struct vtkAdaptivePreintegratedVolumeMapper::FrameSettings
 
 //------------------------------------------------------------------------------
 vtkAdaptivePreintegratedVolumeMapper::FrameSettings
-vtkAdaptivePreintegratedVolumeMapper::PrepareFrame(const double indexToWorld[16], double diagonal)
+vtkAdaptivePreintegratedVolumeMapper::PrepareFrame(
+  const double indexToWorld[16], double diagonal, bool distributed)
 {
   Internals& impl = *this->Impl;
   // Depths are normalised by the volume's world diagonal, which changes only
@@ -453,8 +454,16 @@ vtkAdaptivePreintegratedVolumeMapper::PrepareFrame(const double indexToWorld[16]
     }
     vtkNew<vtkTimerLog> tableTimer;
     tableTimer->StartTimer();
-    impl.Table.Build(
-      impl.TransferFunction, tableSettings, this->ThreadingConfig().MaxNumberOfThreads);
+    if (distributed)
+    {
+      impl.Frame->BuildTable(impl.Table, impl.TransferFunction, tableSettings,
+        this->ThreadingConfig().MaxNumberOfThreads);
+    }
+    else
+    {
+      impl.Table.Build(
+        impl.TransferFunction, tableSettings, this->ThreadingConfig().MaxNumberOfThreads);
+    }
     tableTimer->StopTimer();
     this->LastTableBuildSeconds = tableTimer->GetElapsedTime();
     ++this->NumberOfTableBuilds;
@@ -531,7 +540,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
   vtkNew<vtkMatrix4x4> indexToWorld;
   vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), input->GetIndexToPhysicalMatrix(), indexToWorld);
-  const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal);
+  const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal, false);
 
   // NDC -> continuous index of the input's point array, and NDC -> world.
   vtkCamera* camera = ren->GetActiveCamera();
@@ -711,7 +720,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
     }
     const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) +
       (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
-    const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal);
+    const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal, true);
     const apv::Compositor compositor = frame.Preintegrated
       ? apv::Compositor(impl.Table, frame.Compositing)
       : apv::Compositor(impl.TransferFunction, frame.Compositing);

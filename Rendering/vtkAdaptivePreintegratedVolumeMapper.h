@@ -344,7 +344,7 @@ private:
   void UpdateTransferFunction(vtkVolumeProperty* property, const double range[2]);
   void UpdatePatches(vtkImageData* input, vtkDataArray* scalars);
   struct FrameSettings;
-  FrameSettings PrepareFrame(const double indexToWorld[16], double diagonal);
+  FrameSettings PrepareFrame(const double indexToWorld[16], double diagonal, bool distributed);
   void RenderImage(vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars);
   void RenderDistributed(vtkRenderer* ren, vtkVolume* vol, vtkDataObject* input);
   void DrawImage(vtkRenderer* ren, vtkVolume* vol);

@@ -2,6 +2,7 @@
 
 #include "MPIFrameCommunicator.h"
 #include "PatchGrid.h"
+#include "PreintegrationTable.h"
 #include "TransferFunctionTable.h"
 
 #include "vtkCommunicator.h"
@@ -499,6 +500,59 @@ void vtkDistributedVolumeFrame::UpdatePatches(int patchSize, const apv::Transfer
     block.Patches->ComputeVisibility(
       [&tf](double lo, double hi) { return tf.RangeHasOpacity(lo, hi); });
   }
+}
+
+//------------------------------------------------------------------------------
+void vtkDistributedVolumeFrame::BuildTable(apv::PreintegrationTable& table,
+  const apv::TransferFunctionTable& tf, const apv::PreintegrationSettings& settings, int numThreads)
+{
+  Internals& impl = *this->Impl;
+  const int size = impl.Size();
+  if (size == 1)
+  {
+    table.Build(tf, settings, numThreads);
+    return;
+  }
+  const int rank = impl.Rank();
+  const int blocks =
+    apv::PreintegrationTable::NumberOfSliceBlocks(settings.Quantizer.GetNumberOfSlices());
+  std::string failure;
+  try
+  {
+    table.BuildPart(tf, settings, numThreads, apv::PreintegrationTable::PartOf(rank, size, blocks));
+  }
+  catch (const std::exception& e)
+  {
+    failure = e.what();
+  }
+  // Agree before the broadcasts: a process that failed must not leave the
+  // others waiting for its part.
+  int ok = failure.empty() ? 1 : 0, all = 0;
+  impl.Controller->AllReduce(&ok, &all, 1, vtkCommunicator::MIN_OP);
+  if (all != 1)
+  {
+    throw std::runtime_error(failure.empty()
+        ? "distributed render: building the table failed on another process"
+        : failure);
+  }
+  for (int r = 0; r < size; ++r)
+  {
+    for (const apv::PreintegrationTable::Span& span :
+      table.PartStorage(apv::PreintegrationTable::PartOf(r, size, blocks)))
+    {
+      // In pieces of 2^28 floats: MPI counts are ints.
+      constexpr std::size_t Piece = std::size_t(1) << 28;
+      for (std::size_t at = 0; at < span.Count; at += Piece)
+      {
+        if (!impl.Controller->Broadcast(
+              span.Floats + at, vtkIdType(std::min(Piece, span.Count - at)), r))
+        {
+          throw std::runtime_error("distributed render: broadcasting the table failed");
+        }
+      }
+    }
+  }
+  table.SetBuilt();
 }
 
 //------------------------------------------------------------------------------

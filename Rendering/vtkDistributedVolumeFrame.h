@@ -41,7 +41,9 @@ class vtkMultiProcessController;
 namespace apv
 {
 class Compositor;
+class PreintegrationTable;
 class TransferFunctionTable;
+struct PreintegrationSettings;
 struct RaySettings;
 }
 
@@ -86,6 +88,14 @@ public:
   /// Local. (Re)computes the local blocks' patches (statistics when the
   /// data or the patch size change, visibility with the transfer function).
   void UpdatePatches(int patchSize, const apv::TransferFunctionTable& tf);
+
+  /// Collective. Builds the preintegration table as the paper does: each
+  /// process builds a contiguous range of depth slices, then every range
+  /// is broadcast from its builder. Call it on every process with the same
+  /// arguments (the table is rebuilt only when the transfer functions or
+  /// the global range change, a decision every process makes alike).
+  void BuildTable(apv::PreintegrationTable& table, const apv::TransferFunctionTable& tf,
+    const apv::PreintegrationSettings& settings, int numThreads);
 
   /// Collective. Renders the frame: the camera is the root's (broadcast,
   /// so that every process casts the same rays whatever its own camera

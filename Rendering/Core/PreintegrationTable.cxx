@@ -11,6 +11,7 @@
 #include <memory>
 #include <new>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -139,6 +140,35 @@ void PreintegrationTable::AlignedDelete::operator()(float* p) const
 void PreintegrationTable::Build(
   const TransferFunctionTable& tf, const PreintegrationSettings& settings, int numThreads)
 {
+  this->BuildPart(
+    tf, settings, numThreads, { 0, NumberOfSliceBlocks(settings.Quantizer.GetNumberOfSlices()) });
+  this->Built = true;
+}
+
+std::array<PreintegrationTable::Span, 2> PreintegrationTable::PartStorage(SliceBlocks part)
+{
+  std::array<Span, 2> spans;
+  const std::size_t entries = static_cast<std::size_t>(this->N) * this->N;
+  if (this->Data)
+  {
+    // Slice-major: slices [Block first, Block last), clipped to q.
+    const std::size_t first =
+      std::min<std::size_t>(std::size_t(part.First) * chroma::Block, this->Q);
+    const std::size_t last = std::min<std::size_t>(std::size_t(part.Last) * chroma::Block, this->Q);
+    spans[0] = { this->Data.get() + first * entries * 4, (last - first) * entries * 4 };
+  }
+  if (this->Chroma)
+  {
+    // Block-major: every block is n * n lines.
+    spans[1] = { this->Chroma.get() + std::size_t(part.First) * entries * chroma::Line,
+      std::size_t(part.Last - part.First) * entries * chroma::Line };
+  }
+  return spans;
+}
+
+void PreintegrationTable::BuildPart(const TransferFunctionTable& tf,
+  const PreintegrationSettings& settings, int numThreads, SliceBlocks part)
+{
   if (tf.Size() < 2)
   {
     throw std::invalid_argument("PreintegrationTable::Build: empty transfer function");
@@ -199,7 +229,14 @@ void PreintegrationTable::Build(
   job.Settings = &this->Settings;
   job.N = n;
   job.Q = q;
-  job.Items = blocks * preintegration::RangesOfD(n);
+  if (part.First < 0 || part.Last > blocks || part.First > part.Last)
+  {
+    throw std::invalid_argument("PreintegrationTable::BuildPart: slice blocks [" +
+      std::to_string(part.First) + ", " + std::to_string(part.Last) + ") outside [0, " +
+      std::to_string(blocks) + ")");
+  }
+  // Items of the part only: item k works on block k / RangesOfD.
+  job.Items = part.Last * preintegration::RangesOfD(n);
   job.Data = this->Data.get();
   job.Chroma = this->Chroma.get();
 
@@ -213,7 +250,8 @@ void PreintegrationTable::Build(
   {
     numThreads = static_cast<int>(std::thread::hardware_concurrency());
   }
-  numThreads = std::max(1, std::min(numThreads, job.Items));
+  const int firstItem = part.First * preintegration::RangesOfD(n);
+  numThreads = std::max(1, std::min(numThreads, job.Items - firstItem));
   // Scratch allocated here so that nothing inside a thread allocates.
   struct ScratchDelete
   {
@@ -225,7 +263,7 @@ void PreintegrationTable::Build(
   {
     scratch.emplace_back(::operator new[](scratchBytes, std::align_val_t(64)));
   }
-  std::atomic<int> next{ 0 };
+  std::atomic<int> next{ firstItem };
   auto work = [&job, &scratch, &next, buildItems](int t)
   { buildItems(job, next, scratch[t].get()); };
   std::vector<std::thread> threads;
@@ -255,7 +293,6 @@ void PreintegrationTable::Build(
   {
     th.join();
   }
-  this->Built = true;
 }
 
 } // namespace apv

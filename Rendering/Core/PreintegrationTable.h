@@ -112,6 +112,42 @@ public:
   void Build(
     const TransferFunctionTable& tf, const PreintegrationSettings& settings, int numThreads = 0);
 
+  /// Blocks of chroma::Block consecutive slices [First, Last): the unit in
+  /// which the build shares work, and in which processes share a table.
+  struct SliceBlocks
+  {
+    int First = 0;
+    int Last = 0;
+  };
+  /// The blocks of a table of q slices.
+  static int NumberOfSliceBlocks(int q) { return (q + chroma::Block - 1) / chroma::Block; }
+  /// Part `rank` of `ranks` contiguous parts of `blocks` blocks, balanced
+  /// to one block (the paper: each process builds a range of slices).
+  static SliceBlocks PartOf(int rank, int ranks, int blocks)
+  {
+    return { int(long(blocks) * rank / ranks), int(long(blocks) * (rank + 1) / ranks) };
+  }
+
+  /**
+   * A distributed build, in three steps: BuildPart fills only the slices
+   * of `part` (the storage is that of the whole table); each process then
+   * sends its part to the others and receives theirs into PartStorage (the
+   * floats of a part are contiguous, in the entries and in the chroma
+   * table); SetBuilt ends it. Build is BuildPart of every block, then
+   * SetBuilt.
+   */
+  void BuildPart(const TransferFunctionTable& tf, const PreintegrationSettings& settings,
+    int numThreads, SliceBlocks part);
+  /// Where the part's floats are: the RGBA entries (none when not kept) and
+  /// the chroma table (none in the paper depth mode).
+  struct Span
+  {
+    float* Floats = nullptr;
+    std::size_t Count = 0;
+  };
+  std::array<Span, 2> PartStorage(SliceBlocks part);
+  void SetBuilt() { this->Built = true; }
+
   /// A moved-from table is not built (its storage went with the move).
   bool IsBuilt() const { return this->Built && (this->Data || this->Chroma); }
 

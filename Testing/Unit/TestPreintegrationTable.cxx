@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <ostream>
@@ -814,4 +815,65 @@ TEST(TransferFunctionTable, SensitivityMatchesAScanOfTheBins)
   EXPECT_EQ(step.Sensitivity(1.0, 1.0), 0.0); // the constant field itself
   EXPECT_EQ(step.Sensitivity(0.0, 1.0), 0.0);
   EXPECT_EQ(step.Sensitivity(1.5, 2.0), 0.0);
+}
+
+// The paper's parallel build: every process builds a contiguous range of
+// slices, then the ranges are shared. Parts built apart and copied into one
+// table are that table built whole, to the bit, in both depth modes (with
+// q = 18, the last block holds two slices only).
+TEST(PreintegrationTable, PartsBuiltApartAreTheWholeTable)
+{
+  const TransferFunctionTable tf = MakeTF(RandomTF(64, 11u, 1.0));
+  for (DepthQuantizerMode depthMode : { DepthQuantizerMode::Paper, DepthQuantizerMode::Improved })
+  {
+    PreintegrationSettings settings = Settings(
+      PreintegrationMode::Accurate, 60.0, depthMode, depthMode == DepthQuantizerMode::Improved);
+    apv::DepthQuantizerParameters slices;
+    slices.Q = 18;
+    settings.Quantizer = DepthQuantizer(depthMode, slices);
+    PreintegrationTable whole;
+    whole.SetStoreEntries(true);
+    whole.Build(tf, settings, 2);
+    const int blocks = PreintegrationTable::NumberOfSliceBlocks(18);
+    ASSERT_EQ(blocks, 5);
+    for (int ranks : { 1, 2, 3, 5, 7 })
+    {
+      PreintegrationTable assembled;
+      assembled.SetStoreEntries(true);
+      for (int r = 0; r < ranks; ++r)
+      {
+        const PreintegrationTable::SliceBlocks part = PreintegrationTable::PartOf(r, ranks, blocks);
+        PreintegrationTable mine;
+        mine.SetStoreEntries(true);
+        mine.BuildPart(tf, settings, 1, part);
+        if (r == 0)
+        {
+          assembled.BuildPart(tf, settings, 1, { 0, 0 }); // storage only
+        }
+        const std::array<PreintegrationTable::Span, 2> from = mine.PartStorage(part);
+        const std::array<PreintegrationTable::Span, 2> to = assembled.PartStorage(part);
+        for (int k = 0; k < 2; ++k)
+        {
+          ASSERT_EQ(from[k].Count, to[k].Count);
+          std::copy(from[k].Floats, from[k].Floats + from[k].Count, to[k].Floats);
+        }
+      }
+      EXPECT_FALSE(assembled.IsBuilt());
+      assembled.SetBuilt();
+      ASSERT_TRUE(assembled.IsBuilt());
+      const std::size_t size = std::size_t(18) * 64 * 64 * 4;
+      EXPECT_EQ(0, std::memcmp(whole.GetSlice(0), assembled.GetSlice(0), size * sizeof(float)))
+        << ranks << " parts";
+      if (depthMode == DepthQuantizerMode::Improved)
+      {
+        EXPECT_EQ(0,
+          std::memcmp(whole.GetChromaSlice(0), assembled.GetChromaSlice(0),
+            apv::chroma::TableFloats(18, 64) * sizeof(float)))
+          << ranks << " parts";
+      }
+    }
+  }
+  PreintegrationTable table;
+  EXPECT_THROW(table.BuildPart(tf, Settings(PreintegrationMode::Accurate, 1.0), 1, { 3, 99 }),
+    std::invalid_argument);
 }
