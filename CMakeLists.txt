@@ -53,7 +53,7 @@ find_package(VTK 9.2 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem
   RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2
   InteractionStyle IOImage IOLegacy IOXML IOXMLParser TestingCore TestingRendering
-  ParallelCore ParallelMPI mpi
+  ParallelCore ParallelMPI mpi RenderingParallel
   PATHS "${ParaView_DIR}/vtk" NO_DEFAULT_PATH)
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(OpenEXR REQUIRED)

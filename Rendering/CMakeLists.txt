@@ -2,6 +2,7 @@
 # numerics. The core itself is built by Rendering/Core (apv_rendering_core).
 set(classes
   vtkAdaptivePreintegratedVolumeMapper
+  vtkPremultipliedCompositer
   vtkPremultipliedImageDisplay)
 
 # The distributed frame's header includes the core's: it is private, for the

@@ -138,6 +138,8 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , EarlyTerminationOpacity(apv::defaults::TerminationOpacity)
   , NumberOfThreads(0)
   , PackageMode(SAMPLE_PACKAGES)
+  , DistributedCompositing(AUTOMATIC_COMPOSITING)
+  , DistributedCompositingInUse(PACKAGE_COMPOSITING)
   , LastNumberOfSamples(0)
   , LastNumberOfCellVisits(0)
   , LastNumberOfPatchVisits(0)
@@ -691,6 +693,9 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
           block, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
       });
     impl.RanksOnThisNode = whole.RanksOnThisNode;
+    this->DistributedCompositingInUse = this->DistributedCompositing == AUTOMATIC_COMPOSITING
+      ? (whole.EveryProcessIsOneBox ? IMAGE_COMPOSITING : PACKAGE_COMPOSITING)
+      : this->DistributedCompositing;
     vtkVolumeProperty* property = vol->GetProperty();
     if (property->GetShade(0) && impl.Controller && impl.Controller->GetLocalProcessId() == 0)
     {
@@ -741,6 +746,9 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
       [&]()
       {
         stats = impl.Frame->Render(camera, frame.Ray, compositor,
+          this->DistributedCompositingInUse == IMAGE_COMPOSITING
+            ? vtkDistributedVolumeFrame::Path::Images
+            : vtkDistributedVolumeFrame::Path::Packages,
           this->PackageMode == FRAGMENT_PACKAGES ? apv::PackageMode::Fragments
                                                  : apv::PackageMode::Samples,
           TileSize, SMPFor, image, &footprint);

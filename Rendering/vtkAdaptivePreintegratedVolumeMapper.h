@@ -261,6 +261,28 @@ public:
   vtkGetMacro(PackageMode, int);
   ///@}
 
+  enum DistributedCompositingModes
+  {
+    /// Whole images when the blocks of every process form one box (then
+    /// each process's region is convex and its image composites exactly in
+    /// depth order), packages otherwise.
+    AUTOMATIC_COMPOSITING = 0,
+    /// Ordered packages to the owners of their image tiles (the paper):
+    /// right for any assignment of blocks to processes.
+    PACKAGE_COMPOSITING = 1,
+    /// One premultiplied image per process through
+    /// vtkPremultipliedCompositer; an error unless every process is one box.
+    IMAGE_COMPOSITING = 2
+  };
+  ///@{
+  /// How a distributed frame brings the processes' results together
+  /// (default AUTOMATIC_COMPOSITING). GetDistributedCompositingInUse says
+  /// which path the last distributed render took.
+  vtkSetClampMacro(DistributedCompositing, int, AUTOMATIC_COMPOSITING, IMAGE_COMPOSITING);
+  vtkGetMacro(DistributedCompositing, int);
+  vtkGetMacro(DistributedCompositingInUse, int);
+  ///@}
+
   /// The distributed frame of the last render (its load-balance summary).
   vtkDistributedVolumeFrame* GetDistributedFrame();
 
@@ -323,6 +345,8 @@ protected:
   double EarlyTerminationOpacity;
   int NumberOfThreads;
   int PackageMode;
+  int DistributedCompositing;
+  int DistributedCompositingInUse;
 
   int FillInputPortInformation(int port, vtkInformation* info) override;
 

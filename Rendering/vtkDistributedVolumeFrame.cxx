@@ -8,16 +8,19 @@
 #include "vtkCommunicator.h"
 #include "vtkCompositeDataSet.h"
 #include "vtkDataArray.h"
+#include "vtkFloatArray.h"
 #include "vtkImageData.h"
 #include "vtkMatrix3x3.h"
 #include "vtkMatrix4x4.h"
 #include "vtkMultiProcessController.h"
 #include "vtkObjectFactory.h"
+#include "vtkPremultipliedCompositer.h"
 #include "vtkSmartPointer.h"
 
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -95,6 +98,7 @@ struct vtkDistributedVolumeFrame::Internals
   };
   std::vector<LocalBlock> Blocks;
   WholeVolume Whole{};
+  vtkSmartPointer<vtkPremultipliedCompositer> Compositer;
   Summary Last;
 
   int Rank() const { return this->Controller ? this->Controller->GetLocalProcessId() : 0; }
@@ -438,6 +442,34 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
   whole.ScalarType = static_cast<int>(first.ScalarType);
   whole.NumberOfBlocks = static_cast<int>(gathered.size());
   whole.NumberOfLocalBlocks = static_cast<int>(blocks.size());
+  // One box per process: its blocks (disjoint) fill their bounding box.
+  whole.EveryProcessIsOneBox = true;
+  for (int r = 0; r < size && whole.EveryProcessIsOneBox; ++r)
+  {
+    std::array<long long, 3> lo = { std::numeric_limits<long long>::max(),
+      std::numeric_limits<long long>::max(), std::numeric_limits<long long>::max() };
+    std::array<long long, 3> hi = { std::numeric_limits<long long>::min(),
+      std::numeric_limits<long long>::min(), std::numeric_limits<long long>::min() };
+    double cells = 0.0;
+    for (const Gathered& g : gathered)
+    {
+      if (g.Rank != r)
+      {
+        continue;
+      }
+      cells += g.Info.Cells[0] * g.Info.Cells[1] * g.Info.Cells[2];
+      for (int a = 0; a < 3; ++a)
+      {
+        lo[a] = std::min(lo[a], g.Grid[a]);
+        hi[a] = std::max(hi[a], g.Grid[a] + static_cast<long long>(g.Info.Cells[a]));
+      }
+    }
+    if (cells > 0.0)
+    {
+      whole.EveryProcessIsOneBox =
+        cells == double(hi[0] - lo[0]) * double(hi[1] - lo[1]) * double(hi[2] - lo[2]);
+    }
+  }
 
   // Keep the patches of blocks that did not change.
   std::size_t local = 0;
@@ -557,8 +589,8 @@ void vtkDistributedVolumeFrame::BuildTable(apv::PreintegrationTable& table,
 
 //------------------------------------------------------------------------------
 apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
-  const apv::RaySettings& settings, const apv::Compositor& compositor, apv::PackageMode mode,
-  int tileSize, const apv::ParallelFor& parallel, apv::FrameImage& image,
+  const apv::RaySettings& settings, const apv::Compositor& compositor, Path path,
+  apv::PackageMode mode, int tileSize, const apv::ParallelFor& parallel, apv::FrameImage& image,
   apv::Footprint* footprintOut)
 {
   Internals& impl = *this->Impl;
@@ -615,7 +647,84 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
                            static_cast<const T*>(b.Scalars->GetVoidPointer(0)), strides, b.Cells },
         b.Offset, b.Patches.get() });
     }
-    stats = frame.Render(blocks, comm, image);
+    if (path == Path::Packages)
+    {
+      stats = frame.Render(blocks, comm, image);
+      return;
+    }
+    // This process's region on its own, then the images in depth order.
+    if (!impl.Whole.EveryProcessIsOneBox)
+    {
+      throw std::runtime_error("distributed render: compositing whole images needs the blocks "
+                               "of every process to form one box; composite packages instead");
+    }
+    auto start = std::chrono::steady_clock::now();
+    std::string failure;
+    apv::FrameImage local;
+    const apv::DistributedFrame alone(
+      rays, footprint.Pixels, tileSize, settings, compositor, apv::PackageMode::Samples, parallel);
+    try
+    {
+      alone.Assemble({ alone.CompositeTiles(alone.SampleBlocks(blocks, 1, stats), 0, 1) }, local);
+    }
+    catch (const std::exception& e)
+    {
+      failure = e.what();
+    }
+    if (!comm.AllSucceeded(failure.empty()))
+    {
+      throw std::runtime_error(
+        failure.empty() ? "distributed render: sampling failed on another process" : failure);
+    }
+    stats.SamplingSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    start = std::chrono::steady_clock::now();
+    // The footprint's pixels only: outside it every process is empty.
+    const apv::PixelRect& r = footprint.Pixels;
+    const vtkIdType count = vtkIdType(std::max(0, r.X1 - r.X0)) * std::max(0, r.Y1 - r.Y0);
+    vtkNew<vtkFloatArray> colors, depths;
+    colors->SetNumberOfComponents(4);
+    colors->SetNumberOfTuples(count);
+    depths->SetNumberOfTuples(count);
+    auto each = [&](auto&& visit)
+    {
+      vtkIdType k = 0;
+      for (int y = r.Y0; y < r.Y1; ++y)
+      {
+        for (int x = r.X0; x < r.X1; ++x, ++k)
+        {
+          visit(std::size_t(y) * std::size_t(view.Width) + std::size_t(x), k);
+        }
+      }
+    };
+    each(
+      [&](std::size_t p, vtkIdType k)
+      {
+        std::copy(
+          local.RGBA.begin() + 4 * p, local.RGBA.begin() + 4 * p + 4, colors->GetPointer(4 * k));
+        depths->SetValue(k, local.Depth[p]);
+      });
+    if (!impl.Compositer)
+    {
+      impl.Compositer = vtkSmartPointer<vtkPremultipliedCompositer>::New();
+    }
+    impl.Compositer->SetController(impl.Controller);
+    impl.Compositer->SetTerminationOpacity(compositor.GetSettings().TerminationOpacity);
+    impl.Compositer->CompositeBuffer(colors, depths, nullptr, nullptr);
+    stats.ExchangeSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats.BytesSent = static_cast<std::uint64_t>(impl.Compositer->GetLastBytesSent());
+    if (impl.Rank() == 0)
+    {
+      image = std::move(local);
+      each(
+        [&](std::size_t p, vtkIdType k)
+        {
+          std::copy(
+            colors->GetPointer(4 * k), colors->GetPointer(4 * k) + 4, image.RGBA.begin() + 4 * p);
+          image.Depth[p] = depths->GetValue(k);
+        });
+    }
   };
   switch (impl.Whole.ScalarType)
   {

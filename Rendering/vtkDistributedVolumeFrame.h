@@ -73,6 +73,9 @@ public:
     /// Blocks over all processes, and on this one.
     int NumberOfBlocks;
     int NumberOfLocalBlocks;
+    /// Whether the blocks of every process form one box (a convex region
+    /// per process, so that whole images composite exactly in depth order).
+    bool EveryProcessIsOneBox;
   };
 
   /// The scalars a block is rendered with (the mapper's array selection);
@@ -108,8 +111,16 @@ public:
     int Width;
     int Height;
   };
+  /// How the processes' results meet: packages to tile owners (any
+  /// assignment), or one image per process through
+  /// vtkPremultipliedCompositer (every process one box).
+  enum class Path
+  {
+    Packages,
+    Images
+  };
   apv::FrameStatistics Render(const Camera& camera, const apv::RaySettings& settings,
-    const apv::Compositor& compositor, apv::PackageMode mode, int tileSize,
+    const apv::Compositor& compositor, Path path, apv::PackageMode mode, int tileSize,
     const apv::ParallelFor& parallel, apv::FrameImage& image, apv::Footprint* footprint = nullptr);
 
   /// The range over processes of the last frame's sampling seconds (the

@@ -11,6 +11,7 @@ add_library(apv_rendering_core STATIC
   Compositor.cxx
   RayCaster.cxx
   DistributedFrame.cxx
+  ImageCompositing.cxx
 )
 target_include_directories(apv_rendering_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)

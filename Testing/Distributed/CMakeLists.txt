@@ -21,11 +21,20 @@ foreach(np 1 2 3 4 8)
     endforeach()
   endforeach()
 endforeach()
-# One piece per process from VTK's extent-split pipeline.
-foreach(np 2 3)
-  add_test(NAME MPI.Pieces.np${np}
-    COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvDistributedTest> --input pieces --frames 2)
+# One piece per process from VTK's extent-split pipeline: each is a box, so
+# whole images composite through vtkPremultipliedCompositer (the automatic
+# choice); the packages path must agree.
+foreach(np 2 3 4)
+  foreach(compositing auto packages)
+    add_test(NAME MPI.Pieces.np${np}.${compositing}
+      COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvDistributedTest> --input pieces --frames 2
+        --compositing ${compositing})
+  endforeach()
 endforeach()
+# Images forced where a process's blocks are not one box (2 processes: the
+# blocks dealt round robin are scattered): an error everywhere.
+add_test(NAME MPI.BadInput.imagesOfScatteredBlocks
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --bad images --compositing images)
 # Empty cases: a process without a block (3 blocks on 4 processes), rays
 # that miss (most of the image), and a volume made transparent.
 add_test(NAME MPI.AProcessWithoutBlocks

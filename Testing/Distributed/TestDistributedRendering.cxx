@@ -5,7 +5,7 @@
 // and compares:
 //   apvDistributedTest [--package samples|fragments] [--sampling adaptive|uniform]
 //     [--input blocks|pieces] [--blocks N] [--frames N] [--transparent]
-//     [--bad spacing|overlap|none]
+//     [--bad spacing|overlap|images|none] [--compositing auto|packages|images]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
@@ -43,6 +43,8 @@ struct Options
   std::string Sampling = "adaptive";
   std::string Input = "blocks";
   std::string Bad = "none";
+  std::string Compositing = "auto";
+  std::string Dump; ///< where rank 0 writes frame 0 as raw float RGBA, for debugging
   int Blocks = 12;
   int Frames = 1;
   bool Transparent = false;
@@ -131,6 +133,11 @@ struct Render
     this->Mapper->SetSamplingMethod(o.Sampling == "uniform"
         ? vtkAdaptivePreintegratedVolumeMapper::UNIFORM_SAMPLING
         : vtkAdaptivePreintegratedVolumeMapper::ADAPTIVE_SAMPLING);
+    this->Mapper->SetDistributedCompositing(o.Compositing == "images"
+        ? vtkAdaptivePreintegratedVolumeMapper::IMAGE_COMPOSITING
+        : o.Compositing == "packages"
+        ? vtkAdaptivePreintegratedVolumeMapper::PACKAGE_COMPOSITING
+        : vtkAdaptivePreintegratedVolumeMapper::AUTOMATIC_COMPOSITING);
     this->Mapper->SetPackageMode(o.Package == "fragments"
         ? vtkAdaptivePreintegratedVolumeMapper::FRAGMENT_PACKAGES
         : vtkAdaptivePreintegratedVolumeMapper::SAMPLE_PACKAGES);
@@ -237,6 +244,10 @@ int main(int argc, char* argv[])
       o.Input = value;
     else if (key == "--bad")
       o.Bad = value;
+    else if (key == "--compositing")
+      o.Compositing = value;
+    else if (key == "--dump")
+      o.Dump = value;
     else if (key == "--blocks")
       o.Blocks = std::atoi(value.c_str());
     else if (key == "--frames")
@@ -312,6 +323,14 @@ int main(int argc, char* argv[])
     frames.push_back(distributed.Frame(f));
   }
 
+  if (rank == 0 && !o.Dump.empty() && !frames.empty())
+  {
+    if (FILE* f = std::fopen(o.Dump.c_str(), "wb"))
+    {
+      std::fwrite(frames[0].data(), sizeof(float), frames[0].size(), f);
+      std::fclose(f);
+    }
+  }
   if (o.Bad != "none")
   {
     // Every process reports the error, and none hangs (the test's timeout).
@@ -323,6 +342,17 @@ int main(int argc, char* argv[])
   else
   {
     check(distributed.Errors == 0, "no error");
+    // Pieces are boxes: the automatic choice composites images there.
+    const int inUse = distributed.Mapper->GetDistributedCompositingInUse();
+    if (o.Compositing != "auto" || o.Input == "pieces")
+    {
+      const int expected = o.Compositing == "packages"
+        ? vtkAdaptivePreintegratedVolumeMapper::PACKAGE_COMPOSITING
+        : vtkAdaptivePreintegratedVolumeMapper::IMAGE_COMPOSITING;
+      check(inUse == expected,
+        "the compositing path is " + std::string(expected == 2 ? "images" : "packages"));
+    }
+    std::printf("rank %d: compositing path: %s\n", rank, inUse == 2 ? "images" : "packages");
     if (rank == 0)
     {
       const vtkDistributedVolumeFrame::Summary& s =
@@ -382,7 +412,13 @@ int main(int argc, char* argv[])
         // Block faces are sampled: the whole volume's image differs by the
         // sampler's discretisation error at the faces (rms 2e-5 in the
         // core's test).
+        // Whole images composite a region behind another that reached the
+        // termination opacity up to its own termination (a process cannot
+        // know what lies in front): at most the light termination leaves
+        // behind, 1 - 0.999, more.
         const double rms = Rms(reference, frames[f]);
+        check(MaxDifference(reference, frames[f]) <= 1.1e-3,
+          "frame " + std::to_string(f) + " is within the termination residual of the whole volume");
         check(rms <= 2e-4,
           "frame " + std::to_string(f) + " is close to the whole volume rendered alone: rms " +
             std::to_string(rms) + ", max " + std::to_string(MaxDifference(reference, frames[f])));

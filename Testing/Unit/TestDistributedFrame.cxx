@@ -1,12 +1,14 @@
 // A distributed frame, with its ranks simulated in one process: the
 // messages of each phase are handed from rank to rank by the test.
 #include "DistributedFrame.h"
+#include "ImageCompositing.h"
 #include "RayCaster.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace
@@ -537,4 +539,46 @@ TEST(DistributedFrame, ATruncatedMessageIsAnError)
   // A package for a tile of another rank.
   std::vector<std::vector<std::uint8_t>> twoRanks = frame.SampleBlocks(all, 2, stats);
   EXPECT_THROW(frame.CompositeTiles({ twoRanks[1] }, 0, 2), std::runtime_error);
+}
+
+// Whole images in depth order: fragments given in any order composite as
+// the same fragments in depth order; a tree of pairs would not (the middle
+// fragment of three would land behind the pair around it).
+TEST(ImageCompositing, CompositesInDepthOrderWhateverTheOrderGiven)
+{
+  // Three fragments of one pixel at depths 1, 2, 3, given as 3, 1, 2.
+  const float rgbaNear[4] = { 0.2f, 0.0f, 0.0f, 0.4f }, rgbaMid[4] = { 0.0f, 0.3f, 0.0f, 0.5f },
+              rgbaFar[4] = { 0.0f, 0.0f, 0.6f, 0.6f };
+  const float dNear = 1.0f, dMid = 2.0f, dFar = 3.0f;
+  std::vector<apv::FragmentView> given = { { rgbaFar, &dFar }, { rgbaNear, &dNear },
+    { rgbaMid, &dMid } };
+  float out[4], depth;
+  apv::CompositeInDepthOrder(given, 1, out, &depth);
+  // near over mid over far, by hand.
+  double c[4] = { 0, 0, 0, 0 };
+  for (const float* f : { rgbaNear, rgbaMid, rgbaFar })
+  {
+    const double t = 1.0 - c[3];
+    for (int k = 0; k < 4; ++k)
+    {
+      c[k] += t * f[k];
+    }
+  }
+  for (int k = 0; k < 4; ++k)
+  {
+    EXPECT_NEAR(out[k], c[k], 1e-7);
+  }
+  EXPECT_EQ(depth, 1.0f);
+  // Early termination: once opaque enough, what is behind is left out.
+  apv::CompositeInDepthOrder(given, 1, out, &depth, 0.3);
+  for (int k = 0; k < 4; ++k)
+  {
+    EXPECT_EQ(out[k], rgbaNear[k]);
+  }
+  // A pixel no fragment covers is empty.
+  const float none[4] = { 0, 0, 0, 0 };
+  const float inf = std::numeric_limits<float>::infinity();
+  apv::CompositeInDepthOrder({ { none, &inf }, { none, &inf } }, 1, out, &depth);
+  EXPECT_EQ(out[3], 0.0f);
+  EXPECT_EQ(depth, inf);
 }
