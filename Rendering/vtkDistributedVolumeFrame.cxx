@@ -734,15 +734,15 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   }
 
   // The load-balance figures, on every process.
-  double minimum[1] = { stats.SamplingSeconds },
-         maximum[5] = { stats.SamplingSeconds, stats.ExchangeSeconds, stats.CompositingSeconds,
-           stats.GatherSeconds, 0.0 };
+  double minimum[2] = { stats.SamplingSeconds, double(stats.Samples) };
+  double maximum[5] = { stats.SamplingSeconds, stats.ExchangeSeconds, stats.CompositingSeconds,
+    stats.GatherSeconds, double(stats.Samples) };
   double sums[3] = { double(stats.Samples), double(stats.BytesSent), double(stats.GatherBytes) };
   if (size > 1)
   {
     double reduced[5];
-    impl.Controller->AllReduce(minimum, reduced, 1, vtkCommunicator::MIN_OP);
-    minimum[0] = reduced[0];
+    impl.Controller->AllReduce(minimum, reduced, 2, vtkCommunicator::MIN_OP);
+    std::copy(reduced, reduced + 2, minimum);
     impl.Controller->AllReduce(maximum, reduced, 5, vtkCommunicator::MAX_OP);
     std::copy(reduced, reduced + 5, maximum);
     impl.Controller->AllReduce(sums, reduced, 3, vtkCommunicator::SUM_OP);
@@ -754,6 +754,8 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   impl.Last.CompositingSecondsMax = maximum[2];
   impl.Last.GatherSecondsMax = maximum[3];
   impl.Last.Samples = sums[0];
+  impl.Last.SamplesMin = minimum[1];
+  impl.Last.SamplesMax = maximum[4];
   impl.Last.BytesSent = sums[1];
   impl.Last.GatherBytes = sums[2];
   return stats;

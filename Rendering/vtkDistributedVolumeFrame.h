@@ -134,6 +134,10 @@ public:
     double CompositingSecondsMax = 0.0;
     double GatherSecondsMax = 0.0;
     double Samples = 0.0;
+    /// The fewest and most samples one process placed (the load balance
+    /// in work, whatever the cores the processes share).
+    double SamplesMin = 0.0;
+    double SamplesMax = 0.0;
     double BytesSent = 0.0;
     double GatherBytes = 0.0;
   };

@@ -14,6 +14,7 @@
 //                   [--compositing preintegrated|post-classification]
 //                   [--merging paper|error] [--tolerance-error PER_VOXEL]
 //                   [--depth-slices Q] [--table-size N] [--package samples|fragments]
+//                   [--compositing-path auto|packages|images]
 //   mpiexec -n K apvRenderVolume --scene-file JSON ...   (distributed; rank 0 writes)
 //   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
 #include "AtomicFile.h"
@@ -22,6 +23,7 @@
 #include "vtkDistributedVolumeFrame.h"
 
 #include "vtkCamera.h"
+#include "vtkCommunicator.h"
 #include "vtkDataArray.h"
 #include "vtkExtentTranslator.h"
 #include "vtkExtractVOI.h"
@@ -82,6 +84,7 @@ struct Options
   int DepthSlices = 0;             // 0: the mapper's default (q of PreIntTable[q][n][n])
   int TableSize = 0;               // 0: the mapper's default (n, the transfer-function entries)
   std::string Package = "samples"; // a distributed frame's packages
+  std::string Path = "auto";       // a distributed frame's path: auto, packages, images
   bool PrintVolumeInfo = false;
 };
 
@@ -99,6 +102,7 @@ struct Options
        "         [--patch-size CELLS] [--fractional-lookup 0|1] [--merge-transparent 0|1]\n"
        "         [--compositing preintegrated|post-classification]\n"
        "         [--depth-slices Q] [--table-size N] [--package samples|fragments]\n"
+       "         [--compositing-path auto|packages|images]\n"
        "         [--print-volume-info]\n";
   std::exit(2);
 }
@@ -195,6 +199,8 @@ Options Parse(int argc, char* argv[])
         o.TableSize = ToInt(value());
       else if (a == "--package")
         o.Package = value();
+      else if (a == "--compositing-path")
+        o.Path = value();
       else if (a == "--print-volume-info")
         o.PrintVolumeInfo = true;
       else
@@ -219,6 +225,8 @@ Options Parse(int argc, char* argv[])
     Usage("--preintegration is paper or accurate, got '" + o.Preintegration + "'");
   if (o.Package != "samples" && o.Package != "fragments")
     Usage("--package takes samples or fragments");
+  if (o.Path != "auto" && o.Path != "packages" && o.Path != "images")
+    Usage("--compositing-path takes auto, packages or images");
   if (o.DepthSlices < 0 || o.TableSize < 0)
     Usage("--depth-slices and --table-size take a positive number");
   return o;
@@ -379,6 +387,11 @@ int main(int argc, char* argv[])
         ours->SetDepthSlices(options.DepthSlices);
       if (options.TableSize > 0)
         ours->SetTransferFunctionSize(options.TableSize);
+      ours->SetDistributedCompositing(options.Path == "images"
+          ? vtkAdaptivePreintegratedVolumeMapper::IMAGE_COMPOSITING
+          : options.Path == "packages"
+          ? vtkAdaptivePreintegratedVolumeMapper::PACKAGE_COMPOSITING
+          : vtkAdaptivePreintegratedVolumeMapper::AUTOMATIC_COMPOSITING);
       ours->SetPackageMode(options.Package == "fragments"
           ? vtkAdaptivePreintegratedVolumeMapper::FRAGMENT_PACKAGES
           : vtkAdaptivePreintegratedVolumeMapper::SAMPLE_PACKAGES);
@@ -452,6 +465,19 @@ int main(int argc, char* argv[])
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
 
+    // Every process's peak memory and CPU time (its threads included), for
+    // the distributed benchmarks: the largest and the sum over processes.
+    rusage self{};
+    getrusage(RUSAGE_SELF, &self);
+    double mine[2] = { self.ru_maxrss / 1024.0,
+      self.ru_utime.tv_sec + 1e-6 * self.ru_utime.tv_usec + self.ru_stime.tv_sec +
+        1e-6 * self.ru_stime.tv_usec };
+    double largest[2] = { mine[0], mine[1] }, total[2] = { mine[0], mine[1] };
+    if (mpi.Controller)
+    {
+      mpi.Controller->AllReduce(mine, largest, 2, vtkCommunicator::MAX_OP);
+      mpi.Controller->AllReduce(mine, total, 2, vtkCommunicator::SUM_OP);
+    }
     if (rank != 0)
     {
       // The root's grab below renders the window once more (VTK's
@@ -495,7 +521,7 @@ int main(int argc, char* argv[])
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
       std::cout << "depth-slices: " << ours->GetDepthSlicesInUse() << "\n";
       std::cout << "table-size: " << ours->GetTransferFunctionSize() << "\n";
-      if (vtkDistributedVolumeFrame* frame = ours->GetDistributedFrame())
+      if (vtkDistributedVolumeFrame* frame = ranks > 1 ? ours->GetDistributedFrame() : nullptr)
       {
         // The last frame's split, over the processes.
         const vtkDistributedVolumeFrame::Summary& split = frame->GetLastSummary();
@@ -508,17 +534,29 @@ int main(int argc, char* argv[])
                   << "\n"
                   << "sampling-seconds-min: " << split.SamplingSecondsMin << "\n"
                   << "sampling-seconds-max: " << split.SamplingSecondsMax << "\n"
+                  << "samples-per-process-min: " << split.SamplesMin << "\n"
+                  << "samples-per-process-max: " << split.SamplesMax << "\n"
                   << "exchange-seconds-max: " << split.ExchangeSecondsMax << "\n"
                   << "compositing-seconds-max: " << split.CompositingSecondsMax << "\n"
                   << "gather-seconds-max: " << split.GatherSecondsMax << "\n"
                   << "bytes-exchanged: " << split.BytesSent << "\n"
-                  << "bytes-gathered: " << split.GatherBytes << "\n";
+                  << "bytes-gathered: " << split.GatherBytes << "\n"
+                  << "compositing-path: "
+                  << (ours->GetDistributedCompositingInUse() ==
+                           vtkAdaptivePreintegratedVolumeMapper::IMAGE_COMPOSITING
+                         ? "images"
+                         : "packages")
+                  << "\n"
+                  << "peak-resident-mb-per-process-max: " << largest[0] << "\n"
+                  << "cpu-seconds-per-process-max: " << largest[1] << "\n"
+                  << "cpu-seconds-all-processes: " << total[1] << "\n";
       }
     }
     std::cout << "mapper: " << options.Mapper << "\n"
               << "threads: "
-              << (options.Threads > 0 ? options.Threads
-                                      : static_cast<int>(std::thread::hardware_concurrency()))
+              << (options.Threads > 0
+                     ? options.Threads
+                     : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / ranks))
               << "\n"
               << "image: " << width << "x" << height << "\n"
               << "render-seconds-median: " << median << " (" << options.Repeat << " frames)\n"

@@ -8,6 +8,7 @@ target_link_libraries(apvDistributedTest PRIVATE AdaptiveVolume::Rendering
   VTK::RenderingVolumeOpenGL2 VTK::CommonDataModel apv_warnings)
 vtk_module_autoinit(TARGETS apvDistributedTest MODULES VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2)
 
+find_program(APV_MPIEXEC NAMES mpiexec REQUIRED)
 set(mpirun "${APV_MPIEXEC}" --allow-run-as-root --oversubscribe)
 # The same image at every process count, for each package mode and sampling
 # method: 12 blocks of unequal sizes, dealt round robin (1, 2, 3, 4 and 8
@@ -54,6 +55,12 @@ add_test(NAME MPI.NoHang
 add_test(NAME MPI.NoHangUnderLoad
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/no-hang.sh" 100 1 ${mpirun} -np 2
     $<TARGET_FILE:apvDistributedTest> --frames 3)
+# The command line under mpiexec: rank 0 writes the image of the whole
+# volume, the same as one process renders, and reports the split.
+add_test(NAME MPI.CommandLine
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/test-command-line.sh" "${APV_MPIEXEC}"
+    $<TARGET_FILE:apvRenderVolume> $<TARGET_FILE:apvCompareImages>
+    "${PROJECT_SOURCE_DIR}/Testing/Scenes" "${CMAKE_CURRENT_BINARY_DIR}/Temporary")
 get_property(mpi_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${mpi_tests} PROPERTIES LABELS mpi TIMEOUT 120)
 set_tests_properties(MPI.NoHang PROPERTIES TIMEOUT 900)

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# mpiexec -n K apvRenderVolume --scene-file F: rank 0 writes the PNG and the
+# EXR, which match the single-process render (the processes' pieces are
+# sampled at their faces: PSNR well above what any configuration of the
+# study reaches, not bit-equal), and prints the distributed split.
+# Usage: test-command-line.sh MPIEXEC RENDERER COMPARE SCENES_DIR TEMP_DIR
+set -u
+mpiexec=$1 renderer=$2 compare=$3 scenes=$4 temp=$5/command-line
+rm -rf "$temp" && mkdir -p "$temp"
+fail=0
+common=(--scene-file "$scenes/engine.json" --size 96x80)
+if ! "$renderer" "${common[@]}" --output "$temp/one" > "$temp/one.log" 2>&1; then
+  echo "FAILED: the single-process render"; cat "$temp/one.log"; exit 1
+fi
+for run in "2 packages samples" "3 packages fragments" "3 images samples"; do
+  read -r np path package <<< "$run"
+  name="np$np-$path-$package"
+  if ! timeout --kill-after=10 120 "$mpiexec" --allow-run-as-root --oversubscribe -np "$np" \
+    "$renderer" "${common[@]}" --compositing-path "$path" --package "$package" \
+    --output "$temp/$name" > "$temp/$name.log" 2>&1; then
+    echo "FAILED: $name did not render"; tail -20 "$temp/$name.log"; fail=1; continue
+  fi
+  for key in processes sampling-seconds-min sampling-seconds-max exchange-seconds-max \
+    compositing-seconds-max gather-seconds-max bytes-exchanged compositing-path \
+    peak-resident-mb-per-process-max cpu-seconds-all-processes; do
+    grep -q "^$key: " "$temp/$name.log" || { echo "FAILED: $name printed no '$key'"; fail=1; }
+  done
+  grep -q "^compositing-path: $path" "$temp/$name.log" || { echo "FAILED: $name took another path"; fail=1; }
+  [ "$(grep -c '^png: ' "$temp/$name.log")" = 1 ] || { echo "FAILED: $name: not one writer"; fail=1; }
+  psnr=$("$compare" --reference "$temp/one.exr" --image "$temp/$name.exr" | sed -n 's/^psnr-db: //p')
+  if ! awk -v p="$psnr" 'BEGIN { exit !(p > 80) }'; then
+    echo "FAILED: $name against one process: PSNR $psnr dB (want > 80)"; fail=1
+  else
+    echo "$name: PSNR $psnr dB against one process"
+  fi
+done
+[ $fail -eq 0 ] && echo "passed"
+exit $fail
