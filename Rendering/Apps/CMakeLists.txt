@@ -7,6 +7,7 @@ target_include_directories(apvScenes PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(apvScenes
   PUBLIC VTK::CommonCore VTK::CommonDataModel VTK::RenderingCore VTK::RenderingVolume
   PRIVATE AdaptiveVolume::Filters VTK::IOLegacy VTK::IOImage VTK::IOXML VTK::IOXMLParser
+    VTK::ImagingCore VTK::CommonExecutionModel
     nlohmann_json::nlohmann_json zfp::zfp LibArchive::LibArchive apv_warnings)
 
 add_executable(apvRenderVolume apvRenderVolume.cxx)

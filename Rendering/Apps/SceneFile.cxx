@@ -7,6 +7,7 @@
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
 #include "vtkDataSetReader.h"
+#include "vtkExtractVOI.h"
 #include "vtkImageReader2.h"
 #include "vtkMetaImageReader.h"
 #include "vtkNIFTIImageReader.h"
@@ -34,6 +35,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 namespace apvScenes
 {
@@ -340,7 +342,8 @@ std::size_t VoxelCount(const std::array<int, 3>& dims)
   return static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
 }
 
-vtkSmartPointer<vtkImageData> ReadRaw(const VolumeDescription& v, const TypeInfo& type)
+vtkSmartPointer<vtkImageData> ReadRaw(
+  const VolumeDescription& v, const TypeInfo& type, const int* piece)
 {
   const std::uintmax_t size = FileSize(v.File);
   const std::uintmax_t expected =
@@ -352,13 +355,78 @@ vtkSmartPointer<vtkImageData> ReadRaw(const VolumeDescription& v, const TypeInfo
         ") with volume.header_bytes " + std::to_string(v.HeaderBytes) + " need " +
         std::to_string(expected));
   }
-  const std::vector<char> bytes = ReadWholeFile(v.File);
-  return ImageFromBytes(bytes.data() + v.HeaderBytes, *v.Dims, type, v.LittleEndian);
+  const std::array<int, 3>& dims = *v.Dims;
+  if (!piece)
+  {
+    const std::vector<char> bytes = ReadWholeFile(v.File);
+    return ImageFromBytes(bytes.data() + v.HeaderBytes, dims, type, v.LittleEndian);
+  }
+  // The piece's slices only: x fastest, so slices [z0, z1] are one run of
+  // bytes.
+  const std::size_t slice = std::size_t(dims[0]) * dims[1] * type.Bytes;
+  const std::array<int, 3> slab = { dims[0], dims[1], piece[5] - piece[4] + 1 };
+  std::vector<char> bytes(slice * slab[2]);
+  std::ifstream in(v.File, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(v.HeaderBytes + slice * std::size_t(piece[4])));
+  if (!in || !in.read(bytes.data(), static_cast<std::streamsize>(bytes.size())))
+  {
+    FailVolume(v.File, "cannot be read");
+  }
+  vtkSmartPointer<vtkImageData> image = ImageFromBytes(bytes.data(), slab, type, v.LittleEndian);
+  image->SetExtent(0, dims[0] - 1, 0, dims[1] - 1, piece[4], piece[5]);
+  return image;
 }
 
 /// A headerless zfp stream in fixed-precision mode, as `zfp -z ... -p N`
 /// writes it (values x fastest).
-vtkSmartPointer<vtkImageData> ReadZfp(const VolumeDescription& v, const TypeInfo& type)
+// Decodes the stream block by block (4 x 4 x 4 values, x fastest, blocks
+// in raster order, edge blocks padded as zfp pads them), keeping the
+// values of slices [z0, z1] in `out` (dims[0] x dims[1] x (z1 - z0 + 1)).
+// Returns the bytes of stream read.
+template <typename T>
+std::size_t DecodeSlices(zfp_stream* zfp, const std::array<int, 3>& dims, int z0, int z1, T* out)
+{
+  T block[64];
+  const std::size_t nx = std::size_t(dims[0]), ny = std::size_t(dims[1]);
+  for (int bz = 0; bz < dims[2]; bz += 4)
+  {
+    for (int by = 0; by < dims[1]; by += 4)
+    {
+      for (int bx = 0; bx < dims[0]; bx += 4)
+      {
+        if constexpr (std::is_same_v<T, float>)
+        {
+          zfp_decode_block_float_3(zfp, block);
+        }
+        else
+        {
+          zfp_decode_block_double_3(zfp, block);
+        }
+        for (int z = bz; z < std::min(bz + 4, dims[2]); ++z)
+        {
+          if (z < z0 || z > z1)
+          {
+            continue;
+          }
+          for (int y = by; y < std::min(by + 4, dims[1]); ++y)
+          {
+            for (int x = bx; x < std::min(bx + 4, dims[0]); ++x)
+            {
+              out[(std::size_t(z - z0) * ny + y) * nx + x] =
+                block[(z - bz) * 16 + (y - by) * 4 + (x - bx)];
+            }
+          }
+        }
+      }
+    }
+  }
+  // As zfp_decompress ends a stream: on the next whole word.
+  zfp_stream_align(zfp);
+  return zfp_stream_compressed_size(zfp);
+}
+
+vtkSmartPointer<vtkImageData> ReadZfp(
+  const VolumeDescription& v, const TypeInfo& type, const int* piece)
 {
   if (type.VTKType != VTK_FLOAT && type.VTKType != VTK_DOUBLE)
   {
@@ -367,7 +435,9 @@ vtkSmartPointer<vtkImageData> ReadZfp(const VolumeDescription& v, const TypeInfo
   const std::vector<char> bytes = ReadWholeFile(v.File);
   const std::array<int, 3>& dims = *v.Dims;
   vtkSmartPointer<vtkDataArray> values;
-  vtkSmartPointer<vtkImageData> image = NewImage(dims, type.VTKType, values);
+  const int z0 = piece ? piece[4] : 0, z1 = piece ? piece[5] : dims[2] - 1;
+  vtkSmartPointer<vtkImageData> image =
+    NewImage({ dims[0], dims[1], z1 - z0 + 1 }, type.VTKType, values);
   const zfp_type zt = type.VTKType == VTK_FLOAT ? zfp_type_float : zfp_type_double;
   std::unique_ptr<zfp_field, decltype(&zfp_field_free)> field(
     zfp_field_3d(values->GetVoidPointer(0), zt, dims[0], dims[1], dims[2]), &zfp_field_free);
@@ -384,7 +454,20 @@ vtkSmartPointer<vtkImageData> ReadZfp(const VolumeDescription& v, const TypeInfo
     stream_open(buffer.data(), buffer.size() * 8), &stream_close);
   zfp_stream_set_bit_stream(zfp.get(), stream.get());
   zfp_stream_rewind(zfp.get());
-  const std::size_t used = zfp_decompress(zfp.get(), field.get());
+  std::size_t used = 0;
+  if (!piece)
+  {
+    used = zfp_decompress(zfp.get(), field.get());
+  }
+  else
+  {
+    // Every process decodes the whole stream, so that every process checks
+    // its length and agrees on the verdict.
+    used = type.VTKType == VTK_FLOAT
+      ? DecodeSlices(zfp.get(), dims, z0, z1, static_cast<float*>(values->GetVoidPointer(0)))
+      : DecodeSlices(zfp.get(), dims, z0, z1, static_cast<double*>(values->GetVoidPointer(0)));
+    image->SetExtent(0, dims[0] - 1, 0, dims[1] - 1, z0, z1);
+  }
   // The stream ends on a whole word; the file may or may not be padded to it.
   const std::size_t fileWords = (bytes.size() + 7) / 8;
   if (used == 0 || (used + 7) / 8 != fileWords)
@@ -761,17 +844,29 @@ SceneDescription ReadSceneFile(const std::string& path)
 }
 
 //------------------------------------------------------------------------------
-vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v)
+vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v, const int* piece)
 {
   vtkSmartPointer<vtkImageData> image;
   const TypeInfo* type = v.Type.empty() ? nullptr : FindType(v.Type);
+  // raw and zfp read the piece's slices; the rest read whole and cut below.
+  bool cut = false;
+  if (piece && v.Dims)
+  {
+    const std::array<int, 3>& d = *v.Dims;
+    if (!(0 <= piece[0] && piece[0] <= piece[1] && piece[1] < d[0] && 0 <= piece[2] &&
+          piece[2] <= piece[3] && piece[3] < d[1] && 0 <= piece[4] && piece[4] <= piece[5] &&
+          piece[5] < d[2]))
+    {
+      throw SceneError("the piece to read is outside volume.dims");
+    }
+  }
   if (v.Format == "raw")
   {
-    image = ReadRaw(v, *type);
+    image = ReadRaw(v, *type, piece);
   }
   else if (v.Format == "zfp")
   {
-    image = ReadZfp(v, *type);
+    image = ReadZfp(v, *type, piece);
   }
   else if (v.Format == "inv3")
   {
@@ -822,8 +917,14 @@ vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v)
       "holds " + std::to_string(scalars->GetNumberOfComponents()) +
         "-component scalars; the renderer takes one component");
   }
+  cut = piece && v.Format != "raw" && v.Format != "zfp";
   int dims[3];
   image->GetDimensions(dims);
+  if (piece && !cut)
+  {
+    // The slices read; the whole volume's dims were checked against the file.
+    dims[2] = v.Dims ? (*v.Dims)[2] : dims[2];
+  }
   if (v.Dims && ((*v.Dims)[0] != dims[0] || (*v.Dims)[1] != dims[1] || (*v.Dims)[2] != dims[2]))
   {
     FailVolume(v.File,
@@ -843,6 +944,29 @@ vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v)
   if (v.Spacing)
   {
     image->SetSpacing(v.Spacing->data());
+  }
+  if (piece)
+  {
+    int whole[6];
+    image->GetExtent(whole);
+    const bool isPiece = whole[0] == piece[0] && whole[1] == piece[1] && whole[2] == piece[2] &&
+      whole[3] == piece[3] && whole[4] == piece[4] && whole[5] == piece[5];
+    if (!isPiece)
+    {
+      // Read whole (or a slab wider than the piece in x or y): cut it. The
+      // extent keeps the piece's place in the whole volume.
+      if (whole[0] != 0 || whole[2] != 0 || (!cut && whole[4] != piece[4]))
+      {
+        image->SetExtent(0, dims[0] - 1, 0, dims[1] - 1, 0, dims[2] - 1);
+      }
+      vtkNew<vtkExtractVOI> extract;
+      extract->SetInputData(image);
+      extract->SetVOI(const_cast<int*>(piece));
+      extract->Update();
+      auto out = vtkSmartPointer<vtkImageData>::New();
+      out->ShallowCopy(extract->GetOutput());
+      image = out;
+    }
   }
   return image;
 }

@@ -101,7 +101,16 @@ SceneDescription ReadSceneFile(const std::string& path);
 
 /// Reads the volume as one-component point scalars, with the geometry
 /// overrides applied. Throws SceneError naming the path or key.
-vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& volume);
+///
+/// With `piece` (a point extent [x0, x1, y0, y1, z0, z1] inside the whole
+/// volume's), the image is that piece only, its extent the piece's (so its
+/// place in the whole volume is kept). raw and zfp files hold their slices
+/// in order, so only the piece's are kept: raw reads the bytes of its
+/// slices alone; zfp decodes the whole stream (a fixed-precision stream
+/// cannot be entered in the middle) but keeps only the piece's values.
+/// Other formats are read whole, then cut.
+vtkSmartPointer<vtkImageData> ReadVolume(
+  const VolumeDescription& volume, const int* piece = nullptr);
 
 /// A vtkVolumeProperty with the transfer functions (linear interpolation,
 /// no shading).

@@ -6,6 +6,8 @@
 #include "vtkColorTransferFunction.h"
 #include "vtkDataArray.h"
 #include "vtkDataSetReader.h"
+#include "vtkExtentTranslator.h"
+#include "vtkExtractVOI.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
 #include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
@@ -191,6 +193,64 @@ Scene LoadSceneFile(const std::string& path)
   scene.Name = std::filesystem::path(path).stem().string();
   scene.Image = ReadVolume(scene.File->Volume);
   scene.Property = MakeVolumeProperty(scene.File->TransferFunction);
+  return scene;
+}
+
+//------------------------------------------------------------------------------
+Scene LoadSceneFile(const std::string& path, int piece, int pieces)
+{
+  if (pieces <= 1)
+  {
+    return LoadSceneFile(path);
+  }
+  Scene scene;
+  scene.File = ReadSceneFile(path);
+  scene.Name = std::filesystem::path(path).stem().string();
+  scene.Property = MakeVolumeProperty(scene.File->TransferFunction);
+  const VolumeDescription& v = scene.File->Volume;
+  // The whole extent: from the scene file where it gives the dims, else
+  // from the volume, read whole.
+  vtkSmartPointer<vtkImageData> whole;
+  int extent[6];
+  if (v.Dims)
+  {
+    const std::array<int, 3>& d = *v.Dims;
+    const int e[6] = { 0, d[0] - 1, 0, d[1] - 1, 0, d[2] - 1 };
+    std::copy(e, e + 6, extent);
+  }
+  else
+  {
+    whole = ReadVolume(v);
+    whole->GetExtent(extent);
+  }
+  vtkNew<vtkExtentTranslator> split;
+  split->SetWholeExtent(extent);
+  split->SetNumberOfPieces(pieces);
+  split->SetPiece(piece);
+  split->SetGhostLevel(0);
+  split->SetSplitModeToZSlab();
+  split->PieceToExtent();
+  int mine[6];
+  split->GetExtent(mine);
+  if (mine[0] > mine[1] || mine[2] > mine[3] || mine[4] >= mine[5])
+  {
+    // More pieces than slabs of cells: this one holds none.
+    scene.Image = vtkSmartPointer<vtkImageData>::New();
+    return scene;
+  }
+  if (whole)
+  {
+    vtkNew<vtkExtractVOI> cut;
+    cut->SetInputData(whole);
+    cut->SetVOI(mine);
+    cut->Update();
+    scene.Image = vtkSmartPointer<vtkImageData>::New();
+    scene.Image->ShallowCopy(cut->GetOutput());
+  }
+  else
+  {
+    scene.Image = ReadVolume(v, mine);
+  }
   return scene;
 }
 

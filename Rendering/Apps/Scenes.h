@@ -41,6 +41,11 @@ struct Scene
 /// SceneError naming the key or path.
 Scene LoadSceneFile(const std::string& path);
 
+/// Piece `piece` of `pieces` of the scene file's volume: z slabs of VTK's
+/// extent split (neighbours share a point layer), read alone where the
+/// format allows (ReadVolume). A piece without a cell is an empty image.
+Scene LoadSceneFile(const std::string& path, int piece, int pieces);
+
 /// The CT of a skull (InVesalius example, raw little-endian int16,
 /// 256 x 256 x 108, spacing 0.957 0.957 1.5 mm) with skin and bone.
 Scene MakeCraniumScene(const std::string& rawFile);

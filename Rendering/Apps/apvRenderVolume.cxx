@@ -300,9 +300,37 @@ int main(int argc, char* argv[])
   }
   try
   {
-    apvScenes::Scene scene = options.SceneFile.empty()
-      ? apvScenes::MakeScene(options.Scene, options.File, options.Points)
-      : apvScenes::LoadSceneFile(options.SceneFile);
+    // Distributed, each process reads its piece of a scene file's volume
+    // (raw and zfp: its slices only). Every process must agree that all
+    // read theirs before any renders: a process that failed alone would
+    // leave the others waiting in the first frame.
+    const bool pieces = ranks > 1 && options.Mapper == "apv" && !options.SceneFile.empty();
+    apvScenes::Scene scene;
+    std::string readError;
+    try
+    {
+      scene = options.SceneFile.empty()
+        ? apvScenes::MakeScene(options.Scene, options.File, options.Points)
+        : pieces ? apvScenes::LoadSceneFile(options.SceneFile, rank, ranks)
+                 : apvScenes::LoadSceneFile(options.SceneFile);
+    }
+    catch (const std::exception& e)
+    {
+      readError = e.what();
+    }
+    if (mpi.Controller)
+    {
+      int ok = readError.empty() ? 1 : 0, all = 0;
+      mpi.Controller->AllReduce(&ok, &all, 1, vtkCommunicator::MIN_OP);
+      if (all != 1 && readError.empty())
+      {
+        readError = "another process could not read the scene (its error says why)";
+      }
+    }
+    if (!readError.empty())
+    {
+      throw std::runtime_error(readError);
+    }
     int width = options.Width, height = options.Height;
     if (width == 0)
     {
@@ -325,7 +353,11 @@ int main(int argc, char* argv[])
       throw std::runtime_error("only --mapper apv renders distributed (" + std::to_string(ranks) +
         " processes); run VTK's mappers on one process");
     }
-    if (options.Mapper == "apv" && ranks > 1)
+    if (pieces)
+    {
+      ours->SetInputData(scene.Image);
+    }
+    else if (options.Mapper == "apv" && ranks > 1)
     {
       // This process's piece of the whole extent, as VTK's streaming
       // pipeline cuts it (neighbouring pieces share a point layer). The

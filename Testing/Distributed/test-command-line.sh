@@ -34,5 +34,35 @@ for run in "2 packages samples" "3 packages fragments" "3 images samples"; do
     echo "$name: PSNR $psnr dB against one process"
   fi
 done
+# A raw volume, read by slices: the cranium CT as raw int16 (when the build
+# extracted it) with the cranium scene's camera and transfer function.
+raw=$(dirname "$renderer")/../Data/cranium-int16-256x256x108.raw
+if [ -f "$raw" ]; then
+  sed -e "s|\"file\": \"[^\"]*\"|\"file\": \"$raw\"|" \
+      -e 's|"format": "inv3"|"format": "raw", "type": "int16", "dims": [256, 256, 108], "spacing": [0.957, 0.957, 1.5]|' \
+      "$scenes/cranium.json" > "$temp/cranium-raw.json"
+  raw_common=(--scene-file "$temp/cranium-raw.json" --size 96x96)
+  if "$renderer" "${raw_common[@]}" --output "$temp/raw-one" > "$temp/raw-one.log" 2>&1 &&
+    timeout --kill-after=10 120 "$mpiexec" --allow-run-as-root --oversubscribe -np 3 \
+      "$renderer" "${raw_common[@]}" --output "$temp/raw-np3" > "$temp/raw-np3.log" 2>&1; then
+    psnr=$("$compare" --reference "$temp/raw-one.exr" --image "$temp/raw-np3.exr" | sed -n 's/^psnr-db: //p')
+    if awk -v p="$psnr" 'BEGIN { exit !(p > 80) }'; then
+      echo "raw slices on 3 processes: PSNR $psnr dB against one process"
+    else
+      echo "FAILED: raw slices on 3 processes: PSNR $psnr dB (want > 80)"; fail=1
+    fi
+  else
+    echo "FAILED: the raw scene did not render"; tail -5 "$temp"/raw-*.log; fail=1
+  fi
+fi
+# A volume no process can read: every process stops with the error, none
+# waits for the others (the timeout catches a hang).
+sed 's|"file": "[^"]*"|"file": "/nonexistent/volume.zfp"|' "$scenes/engine.json" > "$temp/missing.json"
+timeout --kill-after=10 60 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 \
+  "$renderer" --scene-file "$temp/missing.json" --output "$temp/missing" > "$temp/missing.log" 2>&1
+status=$?
+if [ $status -eq 0 ] || [ $status -eq 124 ] || ! grep -q "/nonexistent/volume.zfp" "$temp/missing.log"; then
+  echo "FAILED: a missing volume under mpiexec: exit $status"; tail -5 "$temp/missing.log"; fail=1
+fi
 [ $fail -eq 0 ] && echo "passed"
 exit $fail
