@@ -61,6 +61,13 @@ add_test(NAME MPI.CommandLine
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/test-command-line.sh" "${APV_MPIEXEC}"
     $<TARGET_FILE:apvRenderVolume> $<TARGET_FILE:apvCompareImages>
     "${PROJECT_SOURCE_DIR}/Testing/Scenes" "${CMAKE_CURRENT_BINARY_DIR}/Temporary")
+# The benchmark's smoke run: it runs, parses and writes its report.
+add_test(NAME MPI.BenchmarkSmoke
+  COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/Testing/Bench/bench_distributed.py"
+    --build "${PROJECT_BINARY_DIR}" --out "${CMAKE_CURRENT_BINARY_DIR}/Temporary/bench-smoke"
+    --scenes engine --np 1,2 --rounds 1 --repeat 1 --size 64x64)
+set_tests_properties(MPI.BenchmarkSmoke PROPERTIES
+  PASS_REGULAR_EXPRESSION "wrote .*bench-smoke/README.md")
 get_property(mpi_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${mpi_tests} PROPERTIES LABELS mpi TIMEOUT 120)
 set_tests_properties(MPI.NoHang PROPERTIES TIMEOUT 900)
