@@ -398,7 +398,9 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
       if (overlap[0] > 0 && overlap[1] > 0 && overlap[2] > 0)
       {
         throw std::runtime_error("distributed render: " + name(a) + " and " + name(b) +
-          " overlap (they share cells, not just a face)");
+          " overlap (they share cells, not just a face): each process must hold its own part "
+          "(its piece of the extent split, or its blocks); to render the same whole image on "
+          "every process alone, set the mapper's controller to null");
       }
       for (int k = 0; k < 3; ++k)
       {
