@@ -44,6 +44,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -281,14 +282,25 @@ void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* v
     vtkWarningMacro("Shading is not supported yet; rendering without it (no gradients computed)");
   }
 
+  this->TimedFrame(ren, vol,
+    [&]()
+    {
+      this->UpdateTransferFunction(property, range);
+      this->UpdatePatches(input, scalars);
+      this->RenderImage(ren, vol, input, scalars);
+    });
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::TimedFrame(
+  vtkRenderer* ren, vtkVolume* vol, const std::function<void()>& render)
+{
   vtkNew<vtkTimerLog> timer;
   timer->StartTimer();
   this->LastTableBuildSeconds = 0.0;
   try
   {
-    this->UpdateTransferFunction(property, range);
-    this->UpdatePatches(input, scalars);
-    this->RenderImage(ren, vol, input, scalars);
+    render();
   }
   catch (const std::exception& e)
   {
@@ -681,96 +693,87 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
   this->LastNumberOfCellVisits = 0;
   this->LastNumberOfPatchVisits = 0;
   this->LastNumberOfLinearPatchVisits = 0;
-  this->LastTableBuildSeconds = 0.0;
-  vtkNew<vtkTimerLog> timer;
-  timer->StartTimer();
-  try
-  {
-    const vtkDistributedVolumeFrame::WholeVolume whole = impl.Frame->Prepare(input,
-      [this](vtkImageData* block, int& cellFlag)
-      {
-        return vtkAbstractMapper::GetScalars(
-          block, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
-      });
-    impl.RanksOnThisNode = whole.RanksOnThisNode;
-    this->DistributedCompositingInUse = this->DistributedCompositing == AUTOMATIC_COMPOSITING
-      ? (whole.EveryProcessIsOneBox ? IMAGE_COMPOSITING : PACKAGE_COMPOSITING)
-      : this->DistributedCompositing;
-    vtkVolumeProperty* property = vol->GetProperty();
-    if (property->GetShade(0) && impl.Controller && impl.Controller->GetLocalProcessId() == 0)
+  this->TimedFrame(ren, vol,
+    [&]()
     {
-      vtkWarningMacro("Shading is not supported yet; rendering without it (no gradients computed)");
-    }
-    this->UpdateTransferFunction(property, whole.Range);
-    impl.Frame->UpdatePatches(this->PatchSize, impl.TransferFunction);
-
-    // The whole volume's index space to world, and its world diagonal (the
-    // box of its corners, as vtkVolume::GetBounds gives it in one process).
-    vtkNew<vtkMatrix4x4> indexToWorld;
-    indexToWorld->DeepCopy(whole.IndexToPhysical.data());
-    vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), indexToWorld, indexToWorld);
-    double lo[3] = { VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
-    double hi[3] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
-    for (int c = 0; c < 8; ++c)
-    {
-      const double corner[4] = { (c & 1) ? double(whole.Cells[0]) : 0.0,
-        (c & 2) ? double(whole.Cells[1]) : 0.0, (c & 4) ? double(whole.Cells[2]) : 0.0, 1.0 };
-      double p[4];
-      indexToWorld->MultiplyPoint(corner, p);
-      for (int a = 0; a < 3; ++a)
+      const vtkDistributedVolumeFrame::WholeVolume whole = impl.Frame->Prepare(input,
+        [this](vtkImageData* block, int& cellFlag)
+        {
+          return vtkAbstractMapper::GetScalars(block, this->ScalarMode, this->ArrayAccessMode,
+            this->ArrayId, this->ArrayName, cellFlag);
+        });
+      impl.RanksOnThisNode = whole.RanksOnThisNode;
+      this->DistributedCompositingInUse = this->DistributedCompositing == AUTOMATIC_COMPOSITING
+        ? (whole.EveryProcessIsOneBox ? IMAGE_COMPOSITING : PACKAGE_COMPOSITING)
+        : this->DistributedCompositing;
+      vtkVolumeProperty* property = vol->GetProperty();
+      if (property->GetShade(0) && impl.Controller && impl.Controller->GetLocalProcessId() == 0)
       {
-        lo[a] = std::min(lo[a], p[a]);
-        hi[a] = std::max(hi[a], p[a]);
+        vtkWarningMacro(
+          "Shading is not supported yet; rendering without it (no gradients computed)");
       }
-    }
-    const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) +
-      (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
-    const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal, true);
-    const apv::Compositor compositor = frame.Preintegrated
-      ? apv::Compositor(impl.Table, frame.Compositing)
-      : apv::Compositor(impl.TransferFunction, frame.Compositing);
+      this->UpdateTransferFunction(property, whole.Range);
+      impl.Frame->UpdatePatches(this->PatchSize, impl.TransferFunction);
 
-    vtkDistributedVolumeFrame::Camera camera;
-    int tileOrigin[2];
-    ren->GetTiledSizeAndOrigin(&camera.Width, &camera.Height, tileOrigin, tileOrigin + 1);
-    vtkNew<vtkMatrix4x4> worldToNDC;
-    worldToNDC->DeepCopy(ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(
-      ren->GetTiledAspectRatio(), -1.0, 1.0));
-    camera.WorldToNDC = ToArray(worldToNDC);
-    camera.VolumeMatrix = ToArray(vol->GetMatrix());
-
-    apv::FrameImage image;
-    apv::Footprint footprint;
-    apv::FrameStatistics stats;
-    vtkSMPTools::LocalScope(this->ThreadingConfig(),
-      [&]()
+      // The whole volume's index space to world, and its world diagonal (the
+      // box of its corners, as vtkVolume::GetBounds gives it in one process).
+      vtkNew<vtkMatrix4x4> indexToWorld;
+      indexToWorld->DeepCopy(whole.IndexToPhysical.data());
+      vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), indexToWorld, indexToWorld);
+      double lo[3] = { VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
+      double hi[3] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
+      for (int c = 0; c < 8; ++c)
       {
-        stats = impl.Frame->Render(camera, frame.Ray, compositor,
-          this->DistributedCompositingInUse == IMAGE_COMPOSITING
-            ? vtkDistributedVolumeFrame::Path::Images
-            : vtkDistributedVolumeFrame::Path::Packages,
-          this->PackageMode == FRAGMENT_PACKAGES ? apv::PackageMode::Fragments
-                                                 : apv::PackageMode::Samples,
-          TileSize, SMPFor, image, &footprint);
-      });
-    this->LastNumberOfSamples = static_cast<vtkIdType>(impl.Frame->GetLastSummary().Samples);
-    impl.DrawDepth =
-      footprint.AllInFront ? std::min(1.0, std::max(1e-6, 0.5 * (footprint.NearestZ + 1.0))) : 1e-6;
-    impl.Width = image.Width;
-    impl.Height = image.Height;
-    impl.RGBA = std::move(image.RGBA);
-    impl.Depth = std::move(image.Depth);
-    impl.SampleCount = std::move(image.SampleCount);
-  }
-  catch (const std::exception& e)
-  {
-    vtkErrorMacro("Rendering failed: " << e.what());
-    return;
-  }
-  timer->StopTimer();
-  this->LastRenderSeconds = timer->GetElapsedTime();
-  this->TimeToDraw = this->LastRenderSeconds;
-  this->DrawImage(ren, vol);
+        const double corner[4] = { (c & 1) ? double(whole.Cells[0]) : 0.0,
+          (c & 2) ? double(whole.Cells[1]) : 0.0, (c & 4) ? double(whole.Cells[2]) : 0.0, 1.0 };
+        double p[4];
+        indexToWorld->MultiplyPoint(corner, p);
+        for (int a = 0; a < 3; ++a)
+        {
+          lo[a] = std::min(lo[a], p[a]);
+          hi[a] = std::max(hi[a], p[a]);
+        }
+      }
+      const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) +
+        (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+      const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal, true);
+      const apv::Compositor compositor = frame.Preintegrated
+        ? apv::Compositor(impl.Table, frame.Compositing)
+        : apv::Compositor(impl.TransferFunction, frame.Compositing);
+
+      vtkDistributedVolumeFrame::Camera camera;
+      int tileOrigin[2];
+      ren->GetTiledSizeAndOrigin(&camera.Width, &camera.Height, tileOrigin, tileOrigin + 1);
+      vtkNew<vtkMatrix4x4> worldToNDC;
+      worldToNDC->DeepCopy(ren->GetActiveCamera()->GetCompositeProjectionTransformMatrix(
+        ren->GetTiledAspectRatio(), -1.0, 1.0));
+      camera.WorldToNDC = ToArray(worldToNDC);
+      camera.VolumeMatrix = ToArray(vol->GetMatrix());
+
+      apv::FrameImage image;
+      apv::Footprint footprint;
+      apv::FrameStatistics stats;
+      vtkSMPTools::LocalScope(this->ThreadingConfig(),
+        [&]()
+        {
+          stats = impl.Frame->Render(camera, frame.Ray, compositor,
+            this->DistributedCompositingInUse == IMAGE_COMPOSITING
+              ? vtkDistributedVolumeFrame::Path::Images
+              : vtkDistributedVolumeFrame::Path::Packages,
+            this->PackageMode == FRAGMENT_PACKAGES ? apv::PackageMode::Fragments
+                                                   : apv::PackageMode::Samples,
+            TileSize, SMPFor, image, &footprint);
+        });
+      this->LastNumberOfSamples = static_cast<vtkIdType>(impl.Frame->GetLastSummary().Samples);
+      impl.DrawDepth = footprint.AllInFront
+        ? std::min(1.0, std::max(1e-6, 0.5 * (footprint.NearestZ + 1.0)))
+        : 1e-6;
+      impl.Width = image.Width;
+      impl.Height = image.Height;
+      impl.RGBA = std::move(image.RGBA);
+      impl.Depth = std::move(image.Depth);
+      impl.SampleCount = std::move(image.SampleCount);
+    });
 }
 
 //------------------------------------------------------------------------------

@@ -44,7 +44,8 @@
 #include "vtkSMPTools.h"                      // For vtkSMPTools::Config
 #include "vtkVolumeMapper.h"
 
-#include <memory> // For std::unique_ptr
+#include <functional> // For std::function
+#include <memory>     // For std::unique_ptr
 
 class vtkDataArray;
 class vtkDistributedVolumeFrame;
@@ -371,6 +372,9 @@ private:
   FrameSettings PrepareFrame(const double indexToWorld[16], double diagonal, bool distributed);
   void RenderImage(vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars);
   void RenderDistributed(vtkRenderer* ren, vtkVolume* vol, vtkDataObject* input);
+  // Runs `render` timed; an exception is reported as an error and nothing
+  // is drawn, otherwise the image is drawn.
+  void TimedFrame(vtkRenderer* ren, vtkVolume* vol, const std::function<void()>& render);
   void DrawImage(vtkRenderer* ren, vtkVolume* vol);
 
   struct Internals;
