@@ -13,17 +13,24 @@
 //                   [--fractional-lookup 0|1] [--merge-transparent 0|1]
 //                   [--compositing preintegrated|post-classification]
 //                   [--merging paper|error] [--tolerance-error PER_VOXEL]
-//                   [--depth-slices Q] [--table-size N]
+//                   [--depth-slices Q] [--table-size N] [--package samples|fragments]
+//                   [--compositing-path auto|packages|images]
+//   mpiexec -n K apvRenderVolume --scene-file JSON ...   (distributed; rank 0 writes)
 //   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
 #include "AtomicFile.h"
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
+#include "vtkDistributedVolumeFrame.h"
 
 #include "vtkCamera.h"
+#include "vtkCommunicator.h"
 #include "vtkDataArray.h"
+#include "vtkExtentTranslator.h"
+#include "vtkExtractVOI.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
 #include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
+#include "vtkMPIController.h"
 #include "vtkNew.h"
 #include "vtkPNGWriter.h"
 #include "vtkPointData.h"
@@ -74,8 +81,10 @@ struct Options
   int FractionalLookup = -1; // < 0: the mapper's default
   int MergeTransparent = -1; // < 0: the mapper's default
   std::string Compositing = "preintegrated";
-  int DepthSlices = 0; // 0: the mapper's default (q of PreIntTable[q][n][n])
-  int TableSize = 0;   // 0: the mapper's default (n, the transfer-function entries)
+  int DepthSlices = 0;             // 0: the mapper's default (q of PreIntTable[q][n][n])
+  int TableSize = 0;               // 0: the mapper's default (n, the transfer-function entries)
+  std::string Package = "samples"; // a distributed frame's packages
+  std::string Path = "auto";       // a distributed frame's path: auto, packages, images
   bool PrintVolumeInfo = false;
 };
 
@@ -92,7 +101,9 @@ struct Options
        "         [--quantization paper|improved] [--preintegration paper|accurate]\n"
        "         [--patch-size CELLS] [--fractional-lookup 0|1] [--merge-transparent 0|1]\n"
        "         [--compositing preintegrated|post-classification]\n"
-       "         [--depth-slices Q] [--table-size N] [--print-volume-info]\n";
+       "         [--depth-slices Q] [--table-size N] [--package samples|fragments]\n"
+       "         [--compositing-path auto|packages|images]\n"
+       "         [--print-volume-info]\n";
   std::exit(2);
 }
 
@@ -186,6 +197,10 @@ Options Parse(int argc, char* argv[])
         o.DepthSlices = ToInt(value());
       else if (a == "--table-size")
         o.TableSize = ToInt(value());
+      else if (a == "--package")
+        o.Package = value();
+      else if (a == "--compositing-path")
+        o.Path = value();
       else if (a == "--print-volume-info")
         o.PrintVolumeInfo = true;
       else
@@ -208,6 +223,10 @@ Options Parse(int argc, char* argv[])
     Usage("--quantization is paper or improved, got '" + o.Quantization + "'");
   if (o.Preintegration != "paper" && o.Preintegration != "accurate")
     Usage("--preintegration is paper or accurate, got '" + o.Preintegration + "'");
+  if (o.Package != "samples" && o.Package != "fragments")
+    Usage("--package takes samples or fragments");
+  if (o.Path != "auto" && o.Path != "packages" && o.Path != "images")
+    Usage("--compositing-path takes auto, packages or images");
   if (o.DepthSlices < 0 || o.TableSize < 0)
     Usage("--depth-slices and --table-size take a positive number");
   return o;
@@ -242,14 +261,76 @@ void PrintVolumeInfo(vtkImageData* image, int width, int height)
 }
 }
 
+// MPI for the length of main when launched by mpiexec (Open MPI, MPICH and
+// PMIx launchers set these), finalised after every VTK object that used it.
+struct MPISession
+{
+  vtkSmartPointer<vtkMPIController> Controller;
+  MPISession(int* argc, char*** argv)
+  {
+    if (std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK"))
+    {
+      this->Controller = vtkSmartPointer<vtkMPIController>::New();
+      this->Controller->Initialize(argc, argv);
+      vtkMultiProcessController::SetGlobalController(this->Controller);
+    }
+  }
+  ~MPISession()
+  {
+    if (this->Controller)
+    {
+      vtkMultiProcessController::SetGlobalController(nullptr);
+      this->Controller->Finalize();
+    }
+  }
+  int Rank() const { return this->Controller ? this->Controller->GetLocalProcessId() : 0; }
+  int Size() const { return this->Controller ? this->Controller->GetNumberOfProcesses() : 1; }
+};
+
 int main(int argc, char* argv[])
 {
+  MPISession mpi(&argc, &argv);
+  const int rank = mpi.Rank();
+  const int ranks = mpi.Size();
   const Options options = Parse(argc, argv);
+  // Only the root writes files and reports; the others render their part.
+  if (rank != 0)
+  {
+    std::cout.setstate(std::ios::failbit);
+  }
   try
   {
-    apvScenes::Scene scene = options.SceneFile.empty()
-      ? apvScenes::MakeScene(options.Scene, options.File, options.Points)
-      : apvScenes::LoadSceneFile(options.SceneFile);
+    // Distributed, each process reads its piece of a scene file's volume
+    // (raw and zfp: its slices only). Every process must agree that all
+    // read theirs before any renders: a process that failed alone would
+    // leave the others waiting in the first frame.
+    const bool pieces = ranks > 1 && options.Mapper == "apv" && !options.SceneFile.empty();
+    apvScenes::Scene scene;
+    std::string readError;
+    try
+    {
+      scene = options.SceneFile.empty()
+        ? apvScenes::MakeScene(options.Scene, options.File, options.Points)
+        : pieces ? apvScenes::LoadSceneFile(options.SceneFile, rank, ranks)
+                 : apvScenes::LoadSceneFile(options.SceneFile);
+    }
+    catch (const std::exception& e)
+    {
+      readError = e.what();
+    }
+    if (mpi.Controller)
+    {
+      int ok = readError.empty() ? 1 : 0, all = 0;
+      mpi.Controller->AllReduce(&ok, &all, 1, vtkCommunicator::MIN_OP);
+      if (all != 1 && readError.empty())
+      {
+        readError = "another process could not read the scene (its error says why)";
+      }
+    }
+    if (!readError.empty())
+    {
+      throw std::runtime_error(readError);
+    }
     int width = options.Width, height = options.Height;
     if (width == 0)
     {
@@ -267,9 +348,41 @@ int main(int argc, char* argv[])
     vtkNew<vtkAdaptivePreintegratedVolumeMapper> ours;
     vtkNew<vtkFixedPointVolumeRayCastMapper> fixedPoint;
     vtkNew<vtkGPUVolumeRayCastMapper> gpu;
-    if (options.Mapper == "apv")
+    if (ranks > 1 && options.Mapper != "apv")
+    {
+      throw std::runtime_error("only --mapper apv renders distributed (" + std::to_string(ranks) +
+        " processes); run VTK's mappers on one process");
+    }
+    if (pieces)
     {
       ours->SetInputData(scene.Image);
+    }
+    else if (options.Mapper == "apv" && ranks > 1)
+    {
+      // This process's piece of the whole extent, as VTK's streaming
+      // pipeline cuts it (neighbouring pieces share a point layer). The
+      // scene is read whole on every process for now; the camera is placed
+      // from the whole volume.
+      vtkNew<vtkExtentTranslator> split;
+      split->SetWholeExtent(scene.Image->GetExtent());
+      split->SetNumberOfPieces(ranks);
+      split->SetPiece(rank);
+      split->SetGhostLevel(0);
+      split->PieceToExtent();
+      vtkNew<vtkExtractVOI> piece;
+      piece->SetInputData(scene.Image);
+      piece->SetVOI(split->GetExtent());
+      piece->Update();
+      vtkNew<vtkImageData> mine;
+      mine->ShallowCopy(piece->GetOutput());
+      ours->SetInputData(mine);
+    }
+    if (options.Mapper == "apv")
+    {
+      if (ranks == 1)
+      {
+        ours->SetInputData(scene.Image);
+      }
       ours->SetSamplingMethod(options.Sampling == "adaptive"
           ? vtkAdaptivePreintegratedVolumeMapper::ADAPTIVE_SAMPLING
           : vtkAdaptivePreintegratedVolumeMapper::UNIFORM_SAMPLING);
@@ -306,6 +419,14 @@ int main(int argc, char* argv[])
         ours->SetDepthSlices(options.DepthSlices);
       if (options.TableSize > 0)
         ours->SetTransferFunctionSize(options.TableSize);
+      ours->SetDistributedCompositing(options.Path == "images"
+          ? vtkAdaptivePreintegratedVolumeMapper::IMAGE_COMPOSITING
+          : options.Path == "packages"
+          ? vtkAdaptivePreintegratedVolumeMapper::PACKAGE_COMPOSITING
+          : vtkAdaptivePreintegratedVolumeMapper::AUTOMATIC_COMPOSITING);
+      ours->SetPackageMode(options.Package == "fragments"
+          ? vtkAdaptivePreintegratedVolumeMapper::FRAGMENT_PACKAGES
+          : vtkAdaptivePreintegratedVolumeMapper::SAMPLE_PACKAGES);
       volume->SetMapper(ours);
     }
     else
@@ -333,6 +454,10 @@ int main(int argc, char* argv[])
     renderer->SetBackground(0.0, 0.0, 0.0); // a scene file's background is set by PlaceCamera
     renderer->AddVolume(volume);
     vtkNew<vtkRenderWindow> window;
+    if (rank != 0)
+    {
+      window->SetOffScreenRendering(1); // the root shows the image
+    }
     window->SetSize(width, height);
     window->SetMultiSamples(0);
     window->AddRenderer(renderer);
@@ -372,6 +497,27 @@ int main(int argc, char* argv[])
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
 
+    // Every process's peak memory and CPU time (its threads included), for
+    // the distributed benchmarks: the largest and the sum over processes.
+    rusage self{};
+    getrusage(RUSAGE_SELF, &self);
+    double mine[2] = { self.ru_maxrss / 1024.0,
+      self.ru_utime.tv_sec + 1e-6 * self.ru_utime.tv_usec + self.ru_stime.tv_sec +
+        1e-6 * self.ru_stime.tv_usec };
+    double largest[2] = { mine[0], mine[1] }, total[2] = { mine[0], mine[1] };
+    if (mpi.Controller)
+    {
+      mpi.Controller->AllReduce(mine, largest, 2, vtkCommunicator::MAX_OP);
+      mpi.Controller->AllReduce(mine, total, 2, vtkCommunicator::SUM_OP);
+    }
+    if (rank != 0)
+    {
+      // The root's grab below renders the window once more (VTK's
+      // vtkWindowToImageFilter re-renders before reading the back buffer),
+      // and every process must render as many frames as the root.
+      window->Render();
+      return 0;
+    }
     vtkNew<vtkWindowToImageFilter> grab;
     grab->SetInput(window);
     grab->SetInputBufferTypeToRGB();
@@ -407,11 +553,42 @@ int main(int argc, char* argv[])
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
       std::cout << "depth-slices: " << ours->GetDepthSlicesInUse() << "\n";
       std::cout << "table-size: " << ours->GetTransferFunctionSize() << "\n";
+      if (vtkDistributedVolumeFrame* frame = ranks > 1 ? ours->GetDistributedFrame() : nullptr)
+      {
+        // The last frame's split, over the processes.
+        const vtkDistributedVolumeFrame::Summary& split = frame->GetLastSummary();
+        std::cout << "processes: " << ranks << "\n"
+                  << "package-mode: "
+                  << (ours->GetPackageMode() ==
+                           vtkAdaptivePreintegratedVolumeMapper::FRAGMENT_PACKAGES
+                         ? "fragments"
+                         : "samples")
+                  << "\n"
+                  << "sampling-seconds-min: " << split.SamplingSecondsMin << "\n"
+                  << "sampling-seconds-max: " << split.SamplingSecondsMax << "\n"
+                  << "samples-per-process-min: " << split.SamplesMin << "\n"
+                  << "samples-per-process-max: " << split.SamplesMax << "\n"
+                  << "exchange-seconds-max: " << split.ExchangeSecondsMax << "\n"
+                  << "compositing-seconds-max: " << split.CompositingSecondsMax << "\n"
+                  << "gather-seconds-max: " << split.GatherSecondsMax << "\n"
+                  << "bytes-exchanged: " << split.BytesSent << "\n"
+                  << "bytes-gathered: " << split.GatherBytes << "\n"
+                  << "compositing-path: "
+                  << (ours->GetDistributedCompositingInUse() ==
+                           vtkAdaptivePreintegratedVolumeMapper::IMAGE_COMPOSITING
+                         ? "images"
+                         : "packages")
+                  << "\n"
+                  << "peak-resident-mb-per-process-max: " << largest[0] << "\n"
+                  << "cpu-seconds-per-process-max: " << largest[1] << "\n"
+                  << "cpu-seconds-all-processes: " << total[1] << "\n";
+      }
     }
     std::cout << "mapper: " << options.Mapper << "\n"
               << "threads: "
-              << (options.Threads > 0 ? options.Threads
-                                      : static_cast<int>(std::thread::hardware_concurrency()))
+              << (options.Threads > 0
+                     ? options.Threads
+                     : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / ranks))
               << "\n"
               << "image: " << width << "x" << height << "\n"
               << "render-seconds-median: " << median << " (" << options.Repeat << " frames)\n"

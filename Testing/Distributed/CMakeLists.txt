@@ -1,0 +1,74 @@
+# Distributed rendering under mpiexec (label: mpi). Every run has a timeout:
+# a hang is a bug, and the timeout is how the suite finds it.
+add_executable(apvDistributedTest TestDistributedRendering.cxx)
+target_include_directories(apvDistributedTest PRIVATE
+  "${PROJECT_SOURCE_DIR}/Rendering" "${PROJECT_SOURCE_DIR}/Rendering/Core")
+target_link_libraries(apvDistributedTest PRIVATE AdaptiveVolume::Rendering
+  VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore VTK::RenderingOpenGL2
+  VTK::RenderingVolumeOpenGL2 VTK::CommonDataModel apv_warnings)
+vtk_module_autoinit(TARGETS apvDistributedTest MODULES VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2)
+
+find_program(APV_MPIEXEC NAMES mpiexec REQUIRED)
+set(mpirun "${APV_MPIEXEC}" --allow-run-as-root --oversubscribe)
+# The same image at every process count, for each package mode and sampling
+# method: 12 blocks of unequal sizes, dealt round robin (1, 2, 3, 4 and 8
+# processes: 12 is not a multiple of 8, so some hold one block, some two).
+foreach(np 1 2 3 4 8)
+  foreach(package samples fragments)
+    foreach(sampling adaptive uniform)
+      add_test(NAME MPI.SameImage.np${np}.${package}.${sampling}
+        COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvDistributedTest>
+          --package ${package} --sampling ${sampling})
+    endforeach()
+  endforeach()
+endforeach()
+# One piece per process from VTK's extent-split pipeline: each is a box, so
+# whole images composite through vtkPremultipliedCompositer (the automatic
+# choice); the packages path must agree.
+foreach(np 2 3 4)
+  foreach(compositing auto packages)
+    add_test(NAME MPI.Pieces.np${np}.${compositing}
+      COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvDistributedTest> --input pieces --frames 2
+        --compositing ${compositing})
+  endforeach()
+endforeach()
+# Images forced where a process's blocks are not one box (2 processes: the
+# blocks dealt round robin are scattered): an error everywhere.
+add_test(NAME MPI.BadInput.imagesOfScatteredBlocks
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --bad images --compositing images)
+# Empty cases: a process without a block (3 blocks on 4 processes), rays
+# that miss (most of the image), and a volume made transparent.
+add_test(NAME MPI.AProcessWithoutBlocks
+  COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvDistributedTest> --blocks 3)
+add_test(NAME MPI.TransparentVolume
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --transparent 1)
+# Bad input on one process is an error on every process, and no hang.
+foreach(bad spacing overlap)
+  add_test(NAME MPI.BadInput.${bad}
+    COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --bad ${bad} --frames 2)
+endforeach()
+# No hang: 20 consecutive 2-process renders, each under its own timeout
+# (the slow variant: 100 under a second job loading both cores).
+add_test(NAME MPI.NoHang
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/no-hang.sh" 20 0 ${mpirun} -np 2
+    $<TARGET_FILE:apvDistributedTest> --frames 3)
+add_test(NAME MPI.NoHangUnderLoad
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/no-hang.sh" 100 1 ${mpirun} -np 2
+    $<TARGET_FILE:apvDistributedTest> --frames 3)
+# The command line under mpiexec: rank 0 writes the image of the whole
+# volume, the same as one process renders, and reports the split.
+add_test(NAME MPI.CommandLine
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/test-command-line.sh" "${APV_MPIEXEC}"
+    $<TARGET_FILE:apvRenderVolume> $<TARGET_FILE:apvCompareImages>
+    "${PROJECT_SOURCE_DIR}/Testing/Scenes" "${CMAKE_CURRENT_BINARY_DIR}/Temporary")
+# The benchmark's smoke run: it runs, parses and writes its report.
+add_test(NAME MPI.BenchmarkSmoke
+  COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/Testing/Bench/bench_distributed.py"
+    --build "${PROJECT_BINARY_DIR}" --out "${CMAKE_CURRENT_BINARY_DIR}/Temporary/bench-smoke"
+    --scenes engine --np 1,2 --rounds 1 --repeat 1 --size 64x64)
+set_tests_properties(MPI.BenchmarkSmoke PROPERTIES
+  PASS_REGULAR_EXPRESSION "wrote .*bench-smoke/README.md")
+get_property(mpi_tests DIRECTORY PROPERTY TESTS)
+set_tests_properties(${mpi_tests} PROPERTIES LABELS mpi TIMEOUT 120)
+set_tests_properties(MPI.NoHang PROPERTIES TIMEOUT 900)
+set_tests_properties(MPI.NoHangUnderLoad PROPERTIES LABELS "mpi;slow" TIMEOUT 3600)
