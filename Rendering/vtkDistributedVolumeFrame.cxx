@@ -663,8 +663,11 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     auto start = std::chrono::steady_clock::now();
     std::string failure;
     apv::FrameImage local;
-    const apv::DistributedFrame alone(
-      rays, footprint.Pixels, tileSize, settings, compositor, apv::PackageMode::Samples, parallel);
+    // Fragments: each run is composited as it is sampled, so a ray stops
+    // inside this region once the region alone is opaque (samples would be
+    // placed to the back of the region and composited afterwards).
+    const apv::DistributedFrame alone(rays, footprint.Pixels, tileSize, settings, compositor,
+      apv::PackageMode::Fragments, parallel);
     try
     {
       alone.Assemble({ alone.CompositeTiles(alone.SampleBlocks(blocks, 1, stats), 0, 1) }, local);

@@ -227,8 +227,49 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
               ray.origin[a] -= block.Offset[a];
             }
             const std::uint32_t pixel = std::uint32_t(std::size_t(y) * std::size_t(width) + x);
+            if (fragments)
+            {
+              // Each run composited as it is sampled (streaming, as in one
+              // process), into one fragment per run; the ray stops once
+              // this block alone is opaque: whatever lies behind is hidden,
+              // wherever the other blocks are.
+              RayAccumulator all, run;
+              std::uint32_t runSamples = 0;
+              double runEntry = 0.0;
+              const double threshold = this->Composite->GetSettings().TerminationOpacity;
+              caster.SampleRay(ray, 0.0, length,
+                [&](const Sample* s, std::size_t count, bool endOfRun)
+                {
+                  if (runSamples == 0 && count > 0)
+                  {
+                    runEntry = s[0].depth;
+                  }
+                  runSamples += std::uint32_t(count);
+                  samples += count;
+                  this->Composite->CompositeStream(s, count, run);
+                  if (!endOfRun && !run.Terminated)
+                  {
+                    return false;
+                  }
+                  if (runSamples >= 2)
+                  {
+                    ++packages;
+                    if (run.RGBA[3] > 0.0)
+                    {
+                      Append(bytes,
+                        FragmentRecord{ pixel, runSamples, runEntry, run.FirstHitDepth,
+                          { float(run.RGBA[0]), float(run.RGBA[1]), float(run.RGBA[2]),
+                            float(run.RGBA[3]) } });
+                    }
+                  }
+                  CompositeBehind(all, run);
+                  run = RayAccumulator();
+                  runSamples = 0;
+                  return all.Terminated || all.RGBA[3] >= threshold;
+                });
+              continue;
+            }
             package.clear();
-            RayAccumulator fragment;
             caster.SampleRay(ray, 0.0, length,
               [&](const Sample* s, std::size_t count, bool endOfRun)
               {
@@ -242,34 +283,13 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
                 if (package.size() >= 2)
                 {
                   ++packages;
-                  if (fragments)
-                  {
-                    // Each package on its own: fragments are composited
-                    // behind one another at the owner.
-                    RayAccumulator one;
-                    this->Composite->Composite(package.data(), package.size(), one);
-                    if (one.RGBA[3] > 0.0)
-                    {
-                      Append(bytes,
-                        FragmentRecord{ pixel, std::uint32_t(package.size()), package.front().depth,
-                          one.FirstHitDepth,
-                          { float(one.RGBA[0]), float(one.RGBA[1]), float(one.RGBA[2]),
-                            float(one.RGBA[3]) } });
-                    }
-                    CompositeBehind(fragment, one);
-                  }
-                  else
-                  {
-                    Append(bytes, PackageHeader{ pixel, std::uint32_t(package.size()) });
-                    const std::size_t at = bytes.size();
-                    bytes.resize(at + package.size() * sizeof(Sample));
-                    std::memcpy(bytes.data() + at, package.data(), package.size() * sizeof(Sample));
-                  }
+                  Append(bytes, PackageHeader{ pixel, std::uint32_t(package.size()) });
+                  const std::size_t at = bytes.size();
+                  bytes.resize(at + package.size() * sizeof(Sample));
+                  std::memcpy(bytes.data() + at, package.data(), package.size() * sizeof(Sample));
                 }
                 package.clear();
-                // Whatever lies behind an opaque fragment of this block is
-                // hidden, wherever the other blocks are.
-                return fragments && fragment.Terminated;
+                return false;
               });
           }
         }
