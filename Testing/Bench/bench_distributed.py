@@ -271,7 +271,7 @@ def main():
                              f"{v['work_composite']:.3f} CPU s, the rest {v['rest']:.3f} s per frame, imbalance "
                              f"{v['imbalance']:.2f} (measured at K = {v['imbalance_at']}).")
             lines.append("")
-    lines += ["![frame time and CPU time against the process count](distributed.png)", ""]
+    lines += ["![frame time and the slowest process's sampling time against the process count](distributed.png)", ""]
     with open(os.path.join(o.out, "README.md.tmp"), "w") as f:
         f.write("\n".join(lines))
     os.replace(os.path.join(o.out, "README.md.tmp"), os.path.join(o.out, "README.md"))
