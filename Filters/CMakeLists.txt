@@ -1,6 +1,14 @@
 set(classes
+  vtkEntropyPartitioner
   vtkMarschnerLobbSource)
 
 vtk_module_add_module(AdaptiveVolume::Filters
-  CLASSES ${classes})
-vtk_module_link(AdaptiveVolume::Filters PRIVATE $<BUILD_INTERFACE:apv_warnings>)
+  CLASSES ${classes}
+  SOURCES PatchMetadata.cxx
+  PRIVATE_HEADERS PatchMetadata.h)
+# The entropy and the assignment are the VTK-free core's (static, linked
+# in; BUILD_INTERFACE keeps it out of any export set).
+vtk_module_link(AdaptiveVolume::Filters
+  PRIVATE
+    $<BUILD_INTERFACE:apv_rendering_core>
+    $<BUILD_INTERFACE:apv_warnings>)

@@ -87,6 +87,9 @@ struct vtkDistributedVolumeFrame::Internals
   {
     vtkImageData* Image = nullptr;
     vtkDataArray* Scalars = nullptr;
+    /// Its place among the input's image blocks (blocks without a cell are
+    /// left out of the frame).
+    std::size_t InputIndex = 0;
     std::array<int, 3> Offset = { 0, 0, 0 };
     std::array<int, 3> Cells = { 0, 0, 0 };
     std::array<bool, 3> SharedUpper = { false, false, false };
@@ -97,6 +100,7 @@ struct vtkDistributedVolumeFrame::Internals
     int PatchSize = -1;
   };
   std::vector<LocalBlock> Blocks;
+  std::size_t InputBlocks = 0;
   WholeVolume Whole{};
   vtkSmartPointer<vtkPremultipliedCompositer> Compositer;
   Summary Last;
@@ -147,6 +151,7 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
   std::vector<Internals::LocalBlock> blocks;
   std::vector<double> mine(HeaderDoubles, 0.0);
   std::string problem;
+  std::size_t inputBlocks = 0;
   {
     std::vector<vtkImageData*> images;
     if (auto* image = vtkImageData::SafeDownCast(input))
@@ -170,6 +175,7 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
     {
       problem = "process " + std::to_string(rank) + " has no input";
     }
+    inputBlocks = images.size();
     for (std::size_t b = 0; b < images.size() && problem.empty(); ++b)
     {
       vtkImageData* image = images[b];
@@ -225,6 +231,7 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
       Internals::LocalBlock block;
       block.Image = image;
       block.Scalars = scalars;
+      block.InputIndex = b;
       for (int a = 0; a < 3; ++a)
       {
         block.Cells[a] = dims[a] - 1;
@@ -501,6 +508,7 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
     }
   }
   impl.Blocks = std::move(blocks);
+  impl.InputBlocks = inputBlocks;
   impl.Whole = whole;
   return whole;
 }
@@ -763,6 +771,31 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   impl.Last.SamplesMax = maximum[4];
   impl.Last.BytesSent = sums[1];
   impl.Last.GatherBytes = sums[2];
+  // Per process, and per local block in the input's order.
+  const double local[2] = { stats.SamplingSeconds, double(stats.Samples) };
+  std::vector<double> all(2 * std::size_t(size), 0.0);
+  if (size > 1)
+  {
+    impl.Controller->AllGather(local, all.data(), 2);
+  }
+  else
+  {
+    std::copy(local, local + 2, all.begin());
+  }
+  impl.Last.SamplingSecondsPerProcess.resize(std::size_t(size));
+  impl.Last.SamplesPerProcess.resize(std::size_t(size));
+  for (std::size_t r = 0; r < std::size_t(size); ++r)
+  {
+    impl.Last.SamplingSecondsPerProcess[r] = all[2 * r];
+    impl.Last.SamplesPerProcess[r] = all[2 * r + 1];
+  }
+  impl.Last.BlockSamplingSeconds.assign(impl.InputBlocks, 0.0);
+  impl.Last.BlockSamples.assign(impl.InputBlocks, 0.0);
+  for (std::size_t b = 0; b < impl.Blocks.size() && b < stats.BlockSamples.size(); ++b)
+  {
+    impl.Last.BlockSamplingSeconds[impl.Blocks[b].InputIndex] = stats.BlockSamplingSeconds[b];
+    impl.Last.BlockSamples[impl.Blocks[b].InputIndex] = double(stats.BlockSamples[b]);
+  }
   return stats;
 }
 

@@ -32,6 +32,7 @@
 #include <array>      // For std::array
 #include <functional> // For std::function
 #include <memory>     // For std::unique_ptr
+#include <vector>     // For std::vector
 
 class vtkDataArray;
 class vtkDataObject;
@@ -140,6 +141,13 @@ public:
     double SamplesMax = 0.0;
     double BytesSent = 0.0;
     double GatherBytes = 0.0;
+    /// Each process's sampling seconds and samples, by rank.
+    std::vector<double> SamplingSecondsPerProcess;
+    std::vector<double> SamplesPerProcess;
+    /// This process's image blocks, in the input's order (those without a
+    /// cell get 0): thread seconds spent sampling each, and its samples.
+    std::vector<double> BlockSamplingSeconds;
+    std::vector<double> BlockSamples;
   };
   const Summary& GetLastSummary() const;
 

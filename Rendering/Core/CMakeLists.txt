@@ -12,6 +12,8 @@ add_library(apv_rendering_core STATIC
   RayCaster.cxx
   DistributedFrame.cxx
   ImageCompositing.cxx
+  PatchEntropy.cxx
+  PatchAssignment.cxx
 )
 target_include_directories(apv_rendering_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)

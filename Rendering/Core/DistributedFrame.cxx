@@ -200,12 +200,14 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
   const int width = this->Rays.GetWidth();
   std::vector<std::vector<std::uint8_t>> itemBytes(items.size());
   std::vector<std::uint64_t> itemSamples(items.size(), 0), itemPackages(items.size(), 0);
+  std::vector<double> itemSeconds(items.size(), 0.0);
   this->Parallel(items.size(),
     [&](std::size_t firstItem, std::size_t lastItem)
     {
       SampleList package;
       for (std::size_t i = firstItem; i < lastItem; ++i)
       {
+        const auto itemStart = std::chrono::steady_clock::now();
         const Item& item = items[i];
         const VolumeBlock<T>& block = blocks[item.Block];
         const VolumeScene<T> scene{ block.Points, block.Patches, this->Composite, this->Settings };
@@ -295,6 +297,8 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
         }
         itemSamples[i] = samples;
         itemPackages[i] = packages;
+        itemSeconds[i] =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - itemStart).count();
       }
     });
 
@@ -305,6 +309,13 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
     to.insert(to.end(), itemBytes[i].begin(), itemBytes[i].end());
     stats.Samples += itemSamples[i];
     stats.Packages += itemPackages[i];
+  }
+  stats.BlockSamplingSeconds.assign(blocks.size(), 0.0);
+  stats.BlockSamples.assign(blocks.size(), 0);
+  for (std::size_t i = 0; i < items.size(); ++i)
+  {
+    stats.BlockSamplingSeconds[items[i].Block] += itemSeconds[i];
+    stats.BlockSamples[items[i].Block] += itemSamples[i];
   }
   for (const std::vector<std::uint8_t>& message : outgoing)
   {

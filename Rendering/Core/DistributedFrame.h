@@ -78,6 +78,11 @@ struct FrameStatistics
   std::uint64_t BytesSent = 0;
   /// Bytes of composited tiles sent to the root.
   std::uint64_t GatherBytes = 0;
+  /// Per block (in the order given): the thread seconds spent sampling
+  /// it, summed over its tiles, and its samples. What the load balancer's
+  /// cost estimates are measured against.
+  std::vector<double> BlockSamplingSeconds;
+  std::vector<std::uint64_t> BlockSamples;
 };
 
 /// The communication of a frame: MPI in the VTK adapter, memory in tests.

@@ -72,3 +72,42 @@ get_property(mpi_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${mpi_tests} PROPERTIES LABELS mpi TIMEOUT 120)
 set_tests_properties(MPI.NoHang PROPERTIES TIMEOUT 900)
 set_tests_properties(MPI.NoHangUnderLoad PROPERTIES LABELS "mpi;slow" TIMEOUT 3600)
+
+# vtkEntropyPartitioner: patches measured where they are held, assigned,
+# moved to their owners, and rendered by the distributed mapper.
+add_executable(apvPartitionerTest TestEntropyPartitioner.cxx)
+target_link_libraries(apvPartitionerTest PRIVATE AdaptiveVolume::Rendering AdaptiveVolume::Filters
+  VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore VTK::RenderingOpenGL2
+  VTK::RenderingVolumeOpenGL2 VTK::CommonDataModel apv_warnings)
+vtk_module_autoinit(TARGETS apvPartitionerTest MODULES VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2)
+set(partitioner_tests)
+foreach(np 1 2 3 4)
+  foreach(input pieces replicated blocks)
+    foreach(method paper contiguous round-robin lpt)
+      add_test(NAME MPI.Partitioner.np${np}.${input}.${method}
+        COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvPartitionerTest> --input ${input} --method ${method})
+      list(APPEND partitioner_tests MPI.Partitioner.np${np}.${input}.${method})
+    endforeach()
+  endforeach()
+endforeach()
+add_test(NAME MPI.Partitioner.np3.samplesCost
+  COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvPartitionerTest> --cost samples --method lpt)
+# An exact patch count (of the whole volume: a piece boundary inside a
+# lattice brick cuts it in two); and fewer patches than processes (two
+# processes render nothing).
+add_test(NAME MPI.Partitioner.np2.patchCount
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --input replicated --patches 12)
+add_test(NAME MPI.Partitioner.np4.fewerPatchesThanProcesses
+  COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvPartitionerTest> --input replicated --patches 2)
+# Bad and hard input: one process's array has three components (an error
+# everywhere, no hang); NaN holes; constant patches (entropy 0).
+add_test(NAME MPI.Partitioner.BadInput.components
+  COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvPartitionerTest> --bad components)
+add_test(NAME MPI.Partitioner.np2.nan
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --bad nan)
+add_test(NAME MPI.Partitioner.np2.constant
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --bad constant --method lpt)
+set_tests_properties(MPI.Partitioner.np3.samplesCost MPI.Partitioner.np2.patchCount
+  MPI.Partitioner.np4.fewerPatchesThanProcesses MPI.Partitioner.BadInput.components
+  MPI.Partitioner.np2.nan MPI.Partitioner.np2.constant ${partitioner_tests}
+  PROPERTIES LABELS mpi TIMEOUT 120)

@@ -10,6 +10,8 @@ add_executable(apvCoreTests
   TestPatchGrid.cxx
   TestRayCaster.cxx
   TestDistributedFrame.cxx
+  TestPatchEntropy.cxx
+  TestPatchAssignment.cxx
 )
 target_link_libraries(apvCoreTests PRIVATE apv_rendering_core GTest::gtest_main apv_core_warnings)
 gtest_discover_tests(apvCoreTests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
