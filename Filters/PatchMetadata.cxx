@@ -186,6 +186,14 @@ void AttachMetadata(vtkPartitionedDataSet* output, const std::vector<PatchRecord
   auto cost = doubles("PatchCost", 1, n);
   auto minimum = doubles("PatchMinimum", 1, n);
   auto maximum = doubles("PatchMaximum", 1, n);
+  auto finite = doubles("PatchFiniteValues", 1, n);
+  auto nonFinite = doubles("PatchNonFiniteValues", 1, n);
+  bool measuredSamples = false;
+  for (const PatchRecord& r : records)
+  {
+    measuredSamples = measuredSamples || r.Samples > 0.0;
+  }
+  auto sampled = doubles("PatchSamples", 1, measuredSamples ? n : 0);
   vtkNew<vtkIntArray> owner, extent;
   owner->SetName("PatchOwner");
   owner->SetNumberOfTuples(n);
@@ -200,6 +208,18 @@ void AttachMetadata(vtkPartitionedDataSet* output, const std::vector<PatchRecord
     minimum->SetValue(i, r.Minimum);
     maximum->SetValue(i, r.Maximum);
     owner->SetValue(i, owners[std::size_t(i)]);
+    finite->SetValue(i, r.FiniteValues);
+    nonFinite->SetValue(i, r.NonFiniteValues);
+    if (measuredSamples)
+    {
+      sampled->SetValue(i, r.Samples);
+    }
+    finite->SetValue(i, r.FiniteValues);
+    nonFinite->SetValue(i, r.NonFiniteValues);
+    if (measuredSamples)
+    {
+      sampled->SetValue(i, r.Samples);
+    }
     for (int c = 0; c < 6; ++c)
     {
       extent->SetTypedComponent(i, c, r.Extent[std::size_t(c)]);
@@ -214,11 +234,19 @@ void AttachMetadata(vtkPartitionedDataSet* output, const std::vector<PatchRecord
   auto range = doubles("EntropyRange", 2, 1);
   range->SetTypedComponent(0, 0, bins.Minimum);
   range->SetTypedComponent(0, 1, bins.Maximum);
+  vtkNew<vtkIntArray> binCount;
+  binCount->SetName("EntropyBins");
+  binCount->InsertNextValue(bins.Count);
   vtkFieldData* fd = output->GetFieldData();
+  fd->AddArray(binCount);
   for (vtkDataArray* a : std::initializer_list<vtkDataArray*>{
-         entropy, cost, minimum, maximum, owner, extent, load, range })
+         entropy, cost, minimum, maximum, finite, nonFinite, owner, extent, load, range })
   {
     fd->AddArray(a);
+  }
+  if (measuredSamples)
+  {
+    fd->AddArray(sampled);
   }
   for (unsigned int p = 0; p < output->GetNumberOfPartitions(); ++p)
   {

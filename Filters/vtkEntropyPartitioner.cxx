@@ -268,6 +268,7 @@ int vtkEntropyPartitioner::RequestData(
     return 0;
   }
   const bool samples = this->CostEstimate == ADAPTIVE_SAMPLES_COST;
+  const bool measureSamples = samples || this->MeasureAdaptiveSamples;
   std::vector<apv::PatchRecord> measured;
   try
   {
@@ -279,7 +280,7 @@ int vtkEntropyPartitioner::RequestData(
         continue;
       }
       apv::PatchRecord record =
-        apv::MeasurePatch(held[i].Image, held[i].Scalars, held[i].Extent, bins, samples);
+        apv::MeasurePatch(held[i].Image, held[i].Scalars, held[i].Extent, bins, measureSamples);
       record.Holder = replicated ? -1 : rank;
       record.LocalIndex = int(i);
       measured.push_back(record);

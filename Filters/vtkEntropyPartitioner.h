@@ -29,10 +29,11 @@
  *   PATCH_COST (and vtkCompositeDataSet::NAME "patch_<id>"), and the
  *   same three as one-tuple field-data arrays of the patch itself;
  * - on the output's field data, one tuple per patch of every process:
- *   PatchEntropy, PatchCost, PatchOwner, PatchMinimum, PatchMaximum and
- *   PatchExtent (6 components, each patch in its own index space), plus
- *   ProcessLoad (the estimated load per process) and EntropyRange (the
- *   bins' range).
+ *   PatchEntropy, PatchCost, PatchOwner, PatchMinimum, PatchMaximum,
+ *   PatchFiniteValues, PatchNonFiniteValues, PatchSamples (when
+ *   measured) and PatchExtent (6 components, each patch in its own index
+ *   space), plus ProcessLoad (the estimated load per process),
+ *   EntropyRange (the bins' range) and EntropyBins (their count).
  *
  * A process may end with no patch (fewer patches than processes): its
  * output is empty, and the distributed mapper renders it as such.
@@ -85,6 +86,14 @@ public:
   vtkSetClampMacro(CostEstimate, int, ENTROPY_COST, ADAPTIVE_SAMPLES_COST);
   vtkGetMacro(CostEstimate, int);
 
+  /// Whether to measure the calibrated estimate (apv::AdaptiveSampleCount)
+  /// also when the entropy is the cost, to store it beside the entropy
+  /// (vtkEntropyPatchWriter). Off by default; always on for
+  /// ADAPTIVE_SAMPLES_COST.
+  vtkSetMacro(MeasureAdaptiveSamples, bool);
+  vtkGetMacro(MeasureAdaptiveSamples, bool);
+  vtkBooleanMacro(MeasureAdaptiveSamples, bool);
+
   /// Cells per axis of the lattice that cuts an image input (default 32).
   vtkSetClampMacro(PatchSize, int, 1, VTK_INT_MAX);
   vtkGetMacro(PatchSize, int);
@@ -122,6 +131,7 @@ protected:
   int PatchSize = 32;
   int NumberOfPatches = 0;
   int NumberOfBins = 256;
+  bool MeasureAdaptiveSamples = false;
   double LastMeasureSeconds = 0.0;
   double LastAssignSeconds = 0.0;
   double LastMoveSeconds = 0.0;

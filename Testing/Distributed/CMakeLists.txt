@@ -107,7 +107,30 @@ add_test(NAME MPI.Partitioner.np2.nan
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --bad nan)
 add_test(NAME MPI.Partitioner.np2.constant
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --bad constant --method lpt)
+# Empty blocks among the patches: left out.
+add_test(NAME MPI.Partitioner.np2.emptyBlocks
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --input blocks --bad empty)
 set_tests_properties(MPI.Partitioner.np3.samplesCost MPI.Partitioner.np2.patchCount
   MPI.Partitioner.np4.fewerPatchesThanProcesses MPI.Partitioner.BadInput.components
-  MPI.Partitioner.np2.nan MPI.Partitioner.np2.constant ${partitioner_tests}
+  MPI.Partitioner.np2.nan MPI.Partitioner.np2.constant MPI.Partitioner.np2.emptyBlocks
+  ${partitioner_tests}
   PROPERTIES LABELS mpi TIMEOUT 120)
+
+# Patches on disk with their metadata: written, read back on their owners
+# (the metadata first), a time series, and bad files.
+add_executable(apvPatchFilesTest TestEntropyPatchFiles.cxx)
+target_link_libraries(apvPatchFilesTest PRIVATE AdaptiveVolume::Rendering AdaptiveVolume::Filters
+  VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore VTK::IOXML VTK::RenderingOpenGL2
+  VTK::RenderingVolumeOpenGL2 VTK::CommonDataModel nlohmann_json::nlohmann_json apv_warnings)
+vtk_module_autoinit(TARGETS apvPatchFilesTest MODULES VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2)
+set(patch_file_tests)
+foreach(np 1 2 3)
+  foreach(mode roundtrip series bad)
+    add_test(NAME MPI.PatchFiles.np${np}.${mode}
+      COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvPatchFilesTest> --mode ${mode}
+        --dir "${CMAKE_CURRENT_BINARY_DIR}/Temporary/patch-files")
+    list(APPEND patch_file_tests MPI.PatchFiles.np${np}.${mode})
+  endforeach()
+endforeach()
+set_tests_properties(${patch_file_tests} PROPERTIES LABELS mpi TIMEOUT 120)
+set_tests_properties(MPI.PatchFiles.np2.roundtrip PROPERTIES FIXTURES_SETUP apv_patch_files)

@@ -10,7 +10,7 @@
 // process renders the whole volume.
 //   apvPartitionerTest [--input pieces|replicated|blocks] [--method paper|contiguous|
 //     round-robin|lpt] [--cost entropy|samples] [--patch-size N] [--patches N]
-//     [--bad none|components|nan|constant]
+//     [--bad none|components|nan|constant|empty]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkEntropyPartitioner.h"
@@ -248,7 +248,21 @@ int main(int argc, char* argv[])
             const int e[6] = { xs[i], xs[i + 1], ys[j], ys[j + 1], zs[k], zs[k + 1] };
             blocks->SetPartition(blocks->GetNumberOfPartitions(), Block(e, myBad));
           }
-    mine = blocks;
+    if (bad == "empty")
+    {
+      // Blocks without a point, first and last: no patch (documented).
+      vtkNew<vtkImageData> none, alsoNone;
+      blocks->SetPartition(blocks->GetNumberOfPartitions(), none);
+      vtkNew<vtkPartitionedDataSet> withEmpty;
+      withEmpty->SetPartition(0, alsoNone);
+      for (unsigned int p = 0; p < blocks->GetNumberOfPartitions(); ++p)
+        withEmpty->SetPartition(p + 1, blocks->GetPartition(p));
+      mine = withEmpty;
+    }
+    else
+    {
+      mine = blocks;
+    }
   }
 
   vtkNew<vtkEntropyPartitioner> partitioner;
