@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -66,14 +67,67 @@ struct HeldPatch
 };
 
 /// The patch as a dataset of its own: a shallow copy of a whole block, or
-/// the points of its extent (every array) cut out of the image.
+/// the points of its extent cut out of the image, every point array row by
+/// row (vtkImageData::Crop copies tuple by tuple, seconds for a volume cut
+/// into thousands of patches). Cell arrays are not carried: a patch's cells
+/// are not its image's cells (the renderer uses point scalars).
 vtkSmartPointer<vtkImageData> MakePatch(const HeldPatch& held)
 {
   auto patch = vtkSmartPointer<vtkImageData>::New();
-  patch->ShallowCopy(held.Image);
-  if (!held.Whole)
+  if (held.Whole)
   {
-    patch->Crop(held.Extent.data());
+    patch->ShallowCopy(held.Image);
+    return patch;
+  }
+  vtkImageData* image = held.Image;
+  patch->SetExtent(const_cast<int*>(held.Extent.data()));
+  patch->SetOrigin(image->GetOrigin());
+  patch->SetSpacing(image->GetSpacing());
+  patch->SetDirectionMatrix(image->GetDirectionMatrix());
+  int whole[6];
+  image->GetExtent(whole);
+  int dims[3];
+  image->GetDimensions(dims);
+  const apv::PointExtent& e = held.Extent;
+  const vtkIdType rowPoints = e[1] - e[0] + 1;
+  vtkPointData* from = image->GetPointData();
+  vtkPointData* to = patch->GetPointData();
+  for (int a = 0; a < from->GetNumberOfArrays(); ++a)
+  {
+    vtkDataArray* source = from->GetArray(a);
+    if (!source || !source->HasStandardMemoryLayout())
+    {
+      // Not a plain array: VTK's own copy, tuple by tuple.
+      auto cropped = vtkSmartPointer<vtkImageData>::New();
+      cropped->ShallowCopy(image);
+      cropped->Crop(held.Extent.data());
+      return cropped;
+    }
+    vtkSmartPointer<vtkDataArray> target;
+    target.TakeReference(source->NewInstance());
+    target->SetName(source->GetName());
+    target->SetNumberOfComponents(source->GetNumberOfComponents());
+    target->SetNumberOfTuples(rowPoints * (e[3] - e[2] + 1) * (e[5] - e[4] + 1));
+    const std::size_t tupleBytes =
+      std::size_t(source->GetNumberOfComponents()) * std::size_t(source->GetDataTypeSize());
+    const auto* in = static_cast<const unsigned char*>(source->GetVoidPointer(0));
+    auto* out = static_cast<unsigned char*>(target->GetVoidPointer(0));
+    for (int k = e[4]; k <= e[5]; ++k)
+    {
+      for (int j = e[2]; j <= e[3]; ++j)
+      {
+        const vtkIdType first =
+          (vtkIdType(k - whole[4]) * dims[1] + (j - whole[2])) * dims[0] + (e[0] - whole[0]);
+        std::memcpy(out, in + std::size_t(first) * tupleBytes, std::size_t(rowPoints) * tupleBytes);
+        out += std::size_t(rowPoints) * tupleBytes;
+      }
+    }
+    const int attribute = from->IsArrayAnAttribute(a);
+    const int added = to->AddArray(target);
+    if (attribute >= 0)
+    {
+      to->SetActiveAttribute(added, attribute);
+    }
   }
   return patch;
 }

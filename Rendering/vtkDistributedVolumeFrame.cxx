@@ -684,13 +684,14 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     {
       failure = e.what();
     }
+    // Before the wait for the others (the wait is the imbalance).
+    stats.SamplingSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!comm.AllSucceeded(failure.empty()))
     {
       throw std::runtime_error(
         failure.empty() ? "distributed render: sampling failed on another process" : failure);
     }
-    stats.SamplingSeconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     start = std::chrono::steady_clock::now();
     // The footprint's pixels only: outside it every process is empty.
     const apv::PixelRect& r = footprint.Pixels;
@@ -772,27 +773,32 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   impl.Last.BytesSent = sums[1];
   impl.Last.GatherBytes = sums[2];
   // Per process, and per local block in the input's order.
-  const double local[2] = { stats.SamplingSeconds, double(stats.Samples) };
-  std::vector<double> all(2 * std::size_t(size), 0.0);
+  const double local[3] = { stats.SamplingSeconds, double(stats.Samples),
+    stats.SamplingCPUSeconds };
+  std::vector<double> all(3 * std::size_t(size), 0.0);
   if (size > 1)
   {
-    impl.Controller->AllGather(local, all.data(), 2);
+    impl.Controller->AllGather(local, all.data(), 3);
   }
   else
   {
-    std::copy(local, local + 2, all.begin());
+    std::copy(local, local + 3, all.begin());
   }
   impl.Last.SamplingSecondsPerProcess.resize(std::size_t(size));
   impl.Last.SamplesPerProcess.resize(std::size_t(size));
+  impl.Last.SamplingCPUSecondsPerProcess.resize(std::size_t(size));
   for (std::size_t r = 0; r < std::size_t(size); ++r)
   {
-    impl.Last.SamplingSecondsPerProcess[r] = all[2 * r];
-    impl.Last.SamplesPerProcess[r] = all[2 * r + 1];
+    impl.Last.SamplingSecondsPerProcess[r] = all[3 * r];
+    impl.Last.SamplesPerProcess[r] = all[3 * r + 1];
+    impl.Last.SamplingCPUSecondsPerProcess[r] = all[3 * r + 2];
   }
   impl.Last.BlockSamplingSeconds.assign(impl.InputBlocks, 0.0);
+  impl.Last.BlockSamplingCPUSeconds.assign(impl.InputBlocks, 0.0);
   impl.Last.BlockSamples.assign(impl.InputBlocks, 0.0);
   for (std::size_t b = 0; b < impl.Blocks.size() && b < stats.BlockSamples.size(); ++b)
   {
+    impl.Last.BlockSamplingCPUSeconds[impl.Blocks[b].InputIndex] = stats.BlockSamplingCPUSeconds[b];
     impl.Last.BlockSamplingSeconds[impl.Blocks[b].InputIndex] = stats.BlockSamplingSeconds[b];
     impl.Last.BlockSamples[impl.Blocks[b].InputIndex] = double(stats.BlockSamples[b]);
   }

@@ -144,9 +144,13 @@ public:
     /// Each process's sampling seconds and samples, by rank.
     std::vector<double> SamplingSecondsPerProcess;
     std::vector<double> SamplesPerProcess;
+    /// CPU seconds of each process's sampling threads (its work, whatever
+    /// share of a core it got).
+    std::vector<double> SamplingCPUSecondsPerProcess;
     /// This process's image blocks, in the input's order (those without a
     /// cell get 0): thread seconds spent sampling each, and its samples.
     std::vector<double> BlockSamplingSeconds;
+    std::vector<double> BlockSamplingCPUSeconds;
     std::vector<double> BlockSamples;
   };
   const Summary& GetLastSummary() const;

@@ -15,7 +15,7 @@ add_executable(apvRenderVolume apvRenderVolume.cxx)
 target_include_directories(apvRenderVolume PRIVATE
   "${PROJECT_SOURCE_DIR}/Rendering" "${PROJECT_SOURCE_DIR}/Rendering/Core")
 target_link_libraries(apvRenderVolume PRIVATE apvScenes
-  AdaptiveVolume::Rendering VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore
+  AdaptiveVolume::Rendering AdaptiveVolume::Filters VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore
   VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::IOImage
   VTK::InteractionStyle VTK::CommonSystem VTK::CommonCore apv_warnings)
 vtk_module_autoinit(TARGETS apvRenderVolume MODULES

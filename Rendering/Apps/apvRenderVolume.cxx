@@ -15,24 +15,32 @@
 //                   [--merging paper|error] [--tolerance-error PER_VOXEL]
 //                   [--depth-slices Q] [--table-size N] [--package samples|fragments]
 //                   [--compositing-path auto|packages|images]
+//                   [--partition none|paper|contiguous|round-robin|lpt]
+//                   [--partition-patch-size CELLS] [--partition-cost entropy|samples]
+//                   [--patch-report FILE.csv]
 //   mpiexec -n K apvRenderVolume --scene-file JSON ...   (distributed; rank 0 writes)
 //   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
 #include "AtomicFile.h"
 #include "Scenes.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
+#include "vtkEntropyPartitioner.h"
 
 #include "vtkCamera.h"
+#include "vtkCommand.h"
 #include "vtkCommunicator.h"
 #include "vtkDataArray.h"
 #include "vtkExtentTranslator.h"
 #include "vtkExtractVOI.h"
+#include "vtkFieldData.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
 #include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
+#include "vtkInformation.h"
 #include "vtkMPIController.h"
 #include "vtkNew.h"
 #include "vtkPNGWriter.h"
+#include "vtkPartitionedDataSet.h"
 #include "vtkPointData.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
@@ -86,6 +94,12 @@ struct Options
   std::string Package = "samples"; // a distributed frame's packages
   std::string Path = "auto";       // a distributed frame's path: auto, packages, images
   bool PrintVolumeInfo = false;
+  /// vtkEntropyPartitioner between the volume and the mapper: "none" (each
+  /// process renders its z slab) or an assignment method.
+  std::string Partition = "none";
+  int PartitionPatchSize = 32;
+  std::string PartitionCost = "entropy";
+  std::string PatchReport; ///< per-patch estimates and measured costs (CSV)
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -103,7 +117,9 @@ struct Options
        "         [--compositing preintegrated|post-classification]\n"
        "         [--depth-slices Q] [--table-size N] [--package samples|fragments]\n"
        "         [--compositing-path auto|packages|images]\n"
-       "         [--print-volume-info]\n";
+       "         [--partition none|paper|contiguous|round-robin|lpt]\n"
+       "         [--partition-patch-size CELLS] [--partition-cost entropy|samples]\n"
+       "         [--patch-report FILE.csv] [--print-volume-info]\n";
   std::exit(2);
 }
 
@@ -201,6 +217,14 @@ Options Parse(int argc, char* argv[])
         o.Package = value();
       else if (a == "--compositing-path")
         o.Path = value();
+      else if (a == "--partition")
+        o.Partition = value();
+      else if (a == "--partition-patch-size")
+        o.PartitionPatchSize = ToInt(value());
+      else if (a == "--partition-cost")
+        o.PartitionCost = value();
+      else if (a == "--patch-report")
+        o.PatchReport = value();
       else if (a == "--print-volume-info")
         o.PrintVolumeInfo = true;
       else
@@ -227,6 +251,17 @@ Options Parse(int argc, char* argv[])
     Usage("--package takes samples or fragments");
   if (o.Path != "auto" && o.Path != "packages" && o.Path != "images")
     Usage("--compositing-path takes auto, packages or images");
+  if (o.Partition != "none" && o.Partition != "paper" && o.Partition != "contiguous" &&
+    o.Partition != "round-robin" && o.Partition != "lpt")
+    Usage("--partition takes none, paper, contiguous, round-robin or lpt");
+  if (o.PartitionCost != "entropy" && o.PartitionCost != "samples")
+    Usage("--partition-cost takes entropy or samples");
+  if (o.PartitionPatchSize < 1)
+    Usage("--partition-patch-size takes a positive number of cells");
+  if (!o.PatchReport.empty() && o.Partition == "none")
+    Usage("--patch-report needs --partition");
+  if (o.Partition != "none" && o.Mapper != "apv")
+    Usage("--partition needs --mapper apv");
   if (o.DepthSlices < 0 || o.TableSize < 0)
     Usage("--depth-slices and --table-size take a positive number");
   return o;
@@ -259,6 +294,195 @@ void PrintVolumeInfo(vtkImageData* image, int width, int height)
             << "\n"
             << "image: " << width << "x" << height << "\n";
 }
+}
+
+/// Collects the error messages of a VTK object.
+class ErrorText : public vtkCommand
+{
+public:
+  static ErrorText* New() { return new ErrorText; }
+  void Execute(vtkObject*, unsigned long, void* data) override
+  {
+    this->Text += data ? static_cast<const char*>(data) : "";
+  }
+  std::string Text;
+};
+
+/// The median over frames of element i of each frame's `values`.
+template <typename Get>
+std::vector<double> MedianOverFrames(
+  const std::vector<vtkDistributedVolumeFrame::Summary>& frames, Get values)
+{
+  std::vector<double> medians;
+  if (frames.empty())
+  {
+    return medians;
+  }
+  for (std::size_t i = 0; i < values(frames.front()).size(); ++i)
+  {
+    std::vector<double> at;
+    for (const auto& f : frames)
+    {
+      at.push_back(i < values(f).size() ? values(f)[i] : 0.0);
+    }
+    std::sort(at.begin(), at.end());
+    medians.push_back(at[at.size() / 2]);
+  }
+  return medians;
+}
+
+double Imbalance(const std::vector<double>& loads)
+{
+  double sum = 0.0, most = 0.0;
+  for (double l : loads)
+  {
+    sum += l;
+    most = std::max(most, l);
+  }
+  return sum > 0.0 ? most / (sum / double(loads.size())) : 1.0;
+}
+
+/// The partition's figures (root), and with --patch-report each patch's
+/// estimates beside its measured sampling cost (collective).
+void ReportPartition(const Options& options, vtkEntropyPartitioner* partitioner,
+  const std::vector<vtkDistributedVolumeFrame::Summary>& frames, vtkMultiProcessController* c,
+  int rank, int ranks)
+{
+  vtkPartitionedDataSet* patches = partitioner->GetOutput();
+  vtkFieldData* table = patches->GetFieldData();
+  const std::vector<double> seconds = MedianOverFrames(frames,
+    [](const vtkDistributedVolumeFrame::Summary& f) { return f.SamplingSecondsPerProcess; });
+  const std::vector<double> samples = MedianOverFrames(
+    frames, [](const vtkDistributedVolumeFrame::Summary& f) { return f.SamplesPerProcess; });
+  const std::vector<double> cpu = MedianOverFrames(frames,
+    [](const vtkDistributedVolumeFrame::Summary& f) { return f.SamplingCPUSecondsPerProcess; });
+  double times[3] = { partitioner->GetLastMeasureSeconds(), partitioner->GetLastAssignSeconds(),
+    partitioner->GetLastMoveSeconds() };
+  double slowest[3] = { times[0], times[1], times[2] };
+  if (c)
+  {
+    c->AllReduce(times, slowest, 3, vtkCommunicator::MAX_OP);
+  }
+  vtkDataArray* loads = table->GetArray("ProcessLoad");
+  std::vector<double> estimated;
+  for (vtkIdType r = 0; loads && r < loads->GetNumberOfTuples(); ++r)
+  {
+    estimated.push_back(loads->GetComponent(r, 0));
+  }
+  auto list = [](const std::vector<double>& v)
+  {
+    std::string text;
+    for (double x : v)
+    {
+      text += (text.empty() ? "" : " ") + std::to_string(x);
+    }
+    return text;
+  };
+  const vtkIdType n = table->GetArray("PatchEntropy")->GetNumberOfTuples();
+  std::cout << "partition: " << options.Partition << "\n"
+            << "partition-cost: " << options.PartitionCost << "\n"
+            << "partition-patch-size: " << options.PartitionPatchSize << "\n"
+            << "partition-patches: " << n << "\n"
+            << "partition-measure-seconds-max: " << slowest[0] << "\n"
+            << "partition-assign-seconds-max: " << slowest[1] << "\n"
+            << "partition-move-seconds-max: " << slowest[2] << "\n"
+            << "estimated-load-per-process: " << list(estimated) << "\n"
+            << "estimated-imbalance: " << Imbalance(estimated) << "\n"
+            << "sampling-seconds-per-process: " << list(seconds) << "\n"
+            << "sampling-imbalance: " << Imbalance(seconds) << "\n"
+            << "sampling-cpu-seconds-per-process: " << list(cpu) << "\n"
+            << "sampling-cpu-imbalance: " << Imbalance(cpu) << "\n"
+            << "samples-per-process: " << list(samples) << "\n"
+            << "samples-imbalance: " << Imbalance(samples) << "\n";
+  if (options.PatchReport.empty())
+  {
+    return;
+  }
+  // Each process's patches: id, median thread seconds, samples.
+  const std::vector<double> blockSeconds = MedianOverFrames(
+    frames, [](const vtkDistributedVolumeFrame::Summary& f) { return f.BlockSamplingSeconds; });
+  const std::vector<double> blockSamples = MedianOverFrames(
+    frames, [](const vtkDistributedVolumeFrame::Summary& f) { return f.BlockSamples; });
+  const std::vector<double> blockCPU = MedianOverFrames(
+    frames, [](const vtkDistributedVolumeFrame::Summary& f) { return f.BlockSamplingCPUSeconds; });
+  std::vector<double> mine;
+  for (unsigned int p = 0; p < patches->GetNumberOfPartitions(); ++p)
+  {
+    mine.push_back(patches->GetMetaData(p)->Get(vtkEntropyPartitioner::PATCH_ID()));
+    mine.push_back(p < blockSeconds.size() ? blockSeconds[p] : 0.0);
+    mine.push_back(p < blockSamples.size() ? blockSamples[p] : 0.0);
+    mine.push_back(p < blockCPU.size() ? blockCPU[p] : 0.0);
+  }
+  std::vector<double> all = mine;
+  if (c && ranks > 1)
+  {
+    vtkIdType count = vtkIdType(mine.size());
+    std::vector<vtkIdType> counts(static_cast<std::size_t>(ranks), 0),
+      offsets(static_cast<std::size_t>(ranks), 0);
+    c->AllGather(&count, counts.data(), 1);
+    vtkIdType total = 0;
+    for (int r = 0; r < ranks; ++r)
+    {
+      offsets[std::size_t(r)] = total;
+      total += counts[std::size_t(r)];
+    }
+    all.assign(std::size_t(total), 0.0);
+    double none = 0.0;
+    c->AllGatherV(mine.empty() ? &none : mine.data(), all.empty() ? &none : all.data(), count,
+      counts.data(), offsets.data());
+  }
+  if (rank != 0)
+  {
+    return;
+  }
+  std::vector<double> measuredSeconds(std::size_t(n), 0.0), measuredSamples(std::size_t(n), 0.0);
+  std::vector<double> measuredCPU(std::size_t(n), 0.0);
+  for (std::size_t i = 0; i + 4 <= all.size(); i += 4)
+  {
+    const auto id = std::size_t(all[i]);
+    if (id < measuredSeconds.size())
+    {
+      measuredSeconds[id] = all[i + 1];
+      measuredSamples[id] = all[i + 2];
+      measuredCPU[id] = all[i + 3];
+    }
+  }
+  vtkDataArray* entropy = table->GetArray("PatchEntropy");
+  vtkDataArray* estimate = table->GetArray("PatchSamples");
+  vtkDataArray* owner = table->GetArray("PatchOwner");
+  vtkDataArray* lo = table->GetArray("PatchMinimum");
+  vtkDataArray* hi = table->GetArray("PatchMaximum");
+  vtkDataArray* extent = table->GetArray("PatchExtent");
+  apv::WriteAtomically(options.PatchReport,
+    [&](const std::string& temporary)
+    {
+      std::FILE* out = std::fopen(temporary.c_str(), "w");
+      if (!out)
+      {
+        throw std::runtime_error("cannot write the patch report '" + options.PatchReport + "'");
+      }
+      std::fprintf(out,
+        "id,owner,entropy,samples_estimate,minimum,maximum,cells,sampling_seconds,"
+        "sampling_cpu_seconds,samples\n");
+      for (vtkIdType i = 0; i < n; ++i)
+      {
+        double cells = 1.0;
+        for (int a = 0; a < 3; ++a)
+        {
+          cells *= extent->GetComponent(i, 2 * a + 1) - extent->GetComponent(i, 2 * a);
+        }
+        std::fprintf(out, "%lld,%d,%.17g,%.17g,%.17g,%.17g,%.0f,%.9g,%.9g,%.0f\n",
+          static_cast<long long>(i), int(owner->GetComponent(i, 0)), entropy->GetComponent(i, 0),
+          estimate ? estimate->GetComponent(i, 0) : 0.0, lo->GetComponent(i, 0),
+          hi->GetComponent(i, 0), cells, measuredSeconds[std::size_t(i)],
+          measuredCPU[std::size_t(i)], measuredSamples[std::size_t(i)]);
+      }
+      if (std::fclose(out) != 0)
+      {
+        throw std::runtime_error("cannot write the patch report '" + options.PatchReport + "'");
+      }
+    });
+  std::cout << "patch-report: " << options.PatchReport << "\n";
 }
 
 // MPI for the length of main when launched by mpiexec (Open MPI, MPICH and
@@ -348,6 +572,7 @@ int main(int argc, char* argv[])
     vtkNew<vtkAdaptivePreintegratedVolumeMapper> ours;
     vtkNew<vtkFixedPointVolumeRayCastMapper> fixedPoint;
     vtkNew<vtkGPUVolumeRayCastMapper> gpu;
+    vtkNew<vtkEntropyPartitioner> partitioner;
     if (ranks > 1 && options.Mapper != "apv")
     {
       throw std::runtime_error("only --mapper apv renders distributed (" + std::to_string(ranks) +
@@ -427,6 +652,30 @@ int main(int argc, char* argv[])
       ours->SetPackageMode(options.Package == "fragments"
           ? vtkAdaptivePreintegratedVolumeMapper::FRAGMENT_PACKAGES
           : vtkAdaptivePreintegratedVolumeMapper::SAMPLE_PACKAGES);
+      if (options.Partition != "none")
+      {
+        // The patches of this process's volume (or piece), measured,
+        // assigned and moved to their owners before the mapper sees them.
+        partitioner->SetInputDataObject(ours->GetInputDataObject(0, 0));
+        partitioner->SetPatchSize(options.PartitionPatchSize);
+        partitioner->SetAssignmentMethod(options.Partition == "contiguous"
+            ? vtkEntropyPartitioner::CONTIGUOUS_ASSIGNMENT
+            : options.Partition == "round-robin" ? vtkEntropyPartitioner::ROUND_ROBIN_ASSIGNMENT
+            : options.Partition == "lpt"         ? vtkEntropyPartitioner::LPT_ASSIGNMENT
+                                                 : vtkEntropyPartitioner::PAPER_ASSIGNMENT);
+        partitioner->SetCostEstimate(options.PartitionCost == "samples"
+            ? vtkEntropyPartitioner::ADAPTIVE_SAMPLES_COST
+            : vtkEntropyPartitioner::ENTROPY_COST);
+        partitioner->SetMeasureAdaptiveSamples(!options.PatchReport.empty());
+        vtkNew<ErrorText> errors;
+        partitioner->AddObserver(vtkCommand::ErrorEvent, errors);
+        partitioner->Update();
+        if (!errors->Text.empty())
+        {
+          throw std::runtime_error("the entropy partitioner failed: " + errors->Text);
+        }
+        ours->SetInputConnection(partitioner->GetOutputPort());
+      }
       volume->SetMapper(ours);
     }
     else
@@ -465,6 +714,8 @@ int main(int argc, char* argv[])
     apvScenes::PlaceCamera(scene, renderer);
 
     std::vector<double> seconds;
+    // The timed frames' split over processes and patches (partitioned).
+    std::vector<vtkDistributedVolumeFrame::Summary> splits;
     double tableSeconds = 0.0;
     for (int r = 0; r < options.Repeat; ++r)
     {
@@ -482,6 +733,10 @@ int main(int argc, char* argv[])
       }
       // Whole frames for both mappers: casting, compositing and drawing.
       seconds.push_back(timer->GetElapsedTime());
+      if (options.Partition != "none")
+      {
+        splits.push_back(ours->GetDistributedFrame()->GetLastSummary());
+      }
     }
     if (options.Repeat > 1)
     {
@@ -509,6 +764,10 @@ int main(int argc, char* argv[])
     {
       mpi.Controller->AllReduce(mine, largest, 2, vtkCommunicator::MAX_OP);
       mpi.Controller->AllReduce(mine, total, 2, vtkCommunicator::SUM_OP);
+    }
+    if (options.Partition != "none")
+    {
+      ReportPartition(options, partitioner, splits, mpi.Controller, rank, ranks);
     }
     if (rank != 0)
     {

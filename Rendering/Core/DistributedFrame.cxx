@@ -6,12 +6,31 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <ctime>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 namespace apv
 {
+
+namespace
+{
+/// CPU seconds of the calling thread: the work a sampling item did,
+/// whatever share of a core the process got (several processes on one
+/// node time-share it). 0 where the clock is missing.
+double ThreadCPUSeconds()
+{
+#if defined(CLOCK_THREAD_CPUTIME_ID)
+  timespec t{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t) == 0)
+  {
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+  }
+#endif
+  return 0.0;
+}
+} // namespace
 
 namespace
 {
@@ -200,7 +219,7 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
   const int width = this->Rays.GetWidth();
   std::vector<std::vector<std::uint8_t>> itemBytes(items.size());
   std::vector<std::uint64_t> itemSamples(items.size(), 0), itemPackages(items.size(), 0);
-  std::vector<double> itemSeconds(items.size(), 0.0);
+  std::vector<double> itemSeconds(items.size(), 0.0), itemCPUSeconds(items.size(), 0.0);
   this->Parallel(items.size(),
     [&](std::size_t firstItem, std::size_t lastItem)
     {
@@ -208,6 +227,7 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
       for (std::size_t i = firstItem; i < lastItem; ++i)
       {
         const auto itemStart = std::chrono::steady_clock::now();
+        const double itemCPUStart = ThreadCPUSeconds();
         const Item& item = items[i];
         const VolumeBlock<T>& block = blocks[item.Block];
         const VolumeScene<T> scene{ block.Points, block.Patches, this->Composite, this->Settings };
@@ -299,6 +319,7 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
         itemPackages[i] = packages;
         itemSeconds[i] =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - itemStart).count();
+        itemCPUSeconds[i] = ThreadCPUSeconds() - itemCPUStart;
       }
     });
 
@@ -311,9 +332,12 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
     stats.Packages += itemPackages[i];
   }
   stats.BlockSamplingSeconds.assign(blocks.size(), 0.0);
+  stats.BlockSamplingCPUSeconds.assign(blocks.size(), 0.0);
   stats.BlockSamples.assign(blocks.size(), 0);
   for (std::size_t i = 0; i < items.size(); ++i)
   {
+    stats.SamplingCPUSeconds += itemCPUSeconds[i];
+    stats.BlockSamplingCPUSeconds[items[i].Block] += itemCPUSeconds[i];
     stats.BlockSamplingSeconds[items[i].Block] += itemSeconds[i];
     stats.BlockSamples[items[i].Block] += itemSamples[i];
   }
@@ -522,8 +546,10 @@ FrameStatistics DistributedFrame::Render(
   {
     failure = e.what();
   }
-  agree("sampling");
+  // This process's own sampling time, before it waits for the others (the
+  // wait is the imbalance the figure is there to show).
   stats.SamplingSeconds = Seconds(start);
+  agree("sampling");
 
   start = std::chrono::steady_clock::now();
   const std::vector<std::vector<std::uint8_t>> incoming = comm.AllToAll(outgoing);

@@ -83,6 +83,10 @@ struct FrameStatistics
   /// cost estimates are measured against.
   std::vector<double> BlockSamplingSeconds;
   std::vector<std::uint64_t> BlockSamples;
+  /// The same in CPU seconds of the sampling threads: the work, unlike the
+  /// wall seconds unaffected by processes that share a core.
+  std::vector<double> BlockSamplingCPUSeconds;
+  double SamplingCPUSeconds = 0.0;
 };
 
 /// The communication of a frame: MPI in the VTK adapter, memory in tests.

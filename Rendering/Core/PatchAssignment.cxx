@@ -125,13 +125,26 @@ std::vector<int> AssignPatches(
     case AssignmentMethod::LongestProcessingTime:
     {
       std::vector<double> loads(k, 0.0);
-      for (const std::size_t patch : ByCostDescending(costs))
+      const std::vector<std::size_t> order = ByCostDescending(costs);
+      std::size_t next = 0;
+      for (; next < n && costs[order[next]] > 0.0; ++next)
       {
         // The first of the least loaded: deterministic ties by rank.
         const std::size_t p =
           std::size_t(std::min_element(loads.begin(), loads.end()) - loads.begin());
-        owners[patch] = int(p);
-        loads[p] += costs[patch];
+        owners[order[next]] = int(p);
+        loads[p] += costs[order[next]];
+      }
+      // Patches the estimate gives no cost (entropy 0: constant) still cost
+      // something to cross; one by one they would all go to the same least
+      // loaded process. Deal them round robin instead, least loaded first.
+      std::vector<std::size_t> processesByLoad(k);
+      std::iota(processesByLoad.begin(), processesByLoad.end(), std::size_t(0));
+      std::stable_sort(processesByLoad.begin(), processesByLoad.end(),
+        [&](std::size_t a, std::size_t b) { return loads[a] < loads[b]; });
+      for (std::size_t r = 0; next < n; ++next, ++r)
+      {
+        owners[order[next]] = int(processesByLoad[r % k]);
       }
       return owners;
     }

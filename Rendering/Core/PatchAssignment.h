@@ -38,6 +38,12 @@ enum class AssignmentMethod
   /// descending, each to the process with the least load so far. Within
   /// 4/3 of the optimal makespan; the paper's rounds hand a whole round out
   /// before looking at the loads again, LPT looks after every patch.
+  /// Patches of cost 0 (the estimate cannot tell them apart) are dealt
+  /// round robin at the end, least loaded process first: one by one they
+  /// would all go to one process, and constant patches are not free to
+  /// render (measured on richtmyer_meshkov: 64% of the 16^3 patches have
+  /// entropy 0 and take 5% of the sampling time, 8 times a fair share at
+  /// 160 processes).
   LongestProcessingTime
 };
 

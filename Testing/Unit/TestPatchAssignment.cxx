@@ -60,6 +60,17 @@ TEST(PatchAssignment, TiesAreBrokenByIndexThenRank)
     apv::AssignPatches(zeros, 2, AssignmentMethod::Paper), (std::vector<int>{ 1, 0, 0, 1, 0 }));
 }
 
+TEST(PatchAssignment, LongestProcessingTimeDealsZeroCostsRoundRobin)
+{
+  // 0 -> p0 (5), 1 -> p1 (3); then the zero-cost patches 2..6 round robin
+  // from the least loaded: p1, p0, p1, p0, p1.
+  EXPECT_EQ(apv::AssignPatches({ 5, 3, 0, 0, 0, 0, 0 }, 2, AssignmentMethod::LongestProcessingTime),
+    (std::vector<int>{ 0, 1, 1, 0, 1, 0, 1 }));
+  // Only zero costs: plain round robin.
+  EXPECT_EQ(apv::AssignPatches({ 0, 0, 0 }, 2, AssignmentMethod::LongestProcessingTime),
+    (std::vector<int>{ 0, 1, 0 }));
+}
+
 TEST(PatchAssignment, FewerPatchesThanProcesses)
 {
   EXPECT_EQ(apv::AssignPatches({ 3, 1 }, 4, AssignmentMethod::Paper), (std::vector<int>{ 3, 2 }));
