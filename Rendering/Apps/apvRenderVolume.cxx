@@ -838,6 +838,17 @@ int main(int argc, char* argv[])
                          ? "images"
                          : "packages")
                   << "\n"
+                  << "sampling-cpu-seconds-per-process-last:";
+        for (double x : split.SamplingCPUSecondsPerProcess)
+        {
+          std::cout << " " << x;
+        }
+        std::cout << "\nsamples-per-process-last:";
+        for (double x : split.SamplesPerProcess)
+        {
+          std::cout << " " << x;
+        }
+        std::cout << "\n"
                   << "peak-resident-mb-per-process-max: " << largest[0] << "\n"
                   << "cpu-seconds-per-process-max: " << largest[1] << "\n"
                   << "cpu-seconds-all-processes: " << total[1] << "\n";

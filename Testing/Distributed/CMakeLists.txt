@@ -134,3 +134,12 @@ foreach(np 1 2 3)
 endforeach()
 set_tests_properties(${patch_file_tests} PROPERTIES LABELS mpi TIMEOUT 120)
 set_tests_properties(MPI.PatchFiles.np2.roundtrip PROPERTIES FIXTURES_SETUP apv_patch_files)
+
+# The partition benchmark's smoke run: it runs, parses, simulates and
+# writes its report (tiny images; the figures mean nothing).
+add_test(NAME MPI.PartitionBenchmarkSmoke
+  COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/Testing/Bench/bench_partition.py"
+    --build "${PROJECT_BINARY_DIR}" --out "${CMAKE_CURRENT_BINARY_DIR}/Temporary/partition-smoke"
+    --scenes engine --np 2 --simulate 2,16 --rounds 1 --repeat 1 --size 48x48)
+set_tests_properties(MPI.PartitionBenchmarkSmoke PROPERTIES LABELS mpi TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "wrote .*partition-smoke/README.md")
