@@ -13,6 +13,7 @@
 #include "vtkInformationDoubleKey.h"
 #include "vtkInformationIntegerKey.h"
 #include "vtkInformationVector.h"
+#include "vtkMatrix3x3.h"
 #include "vtkMultiProcessController.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
@@ -388,15 +389,29 @@ int vtkEntropyPartitioner::RequestData(
       {
         continue;
       }
+      // The geometry travels on its own, in binary: VTK marshals a data
+      // object through its legacy writer, which prints origin and spacing
+      // to 6 significant digits (0.95703125 comes back as 0.957031, off
+      // the grid of the patches that did not move).
+      double geometry[15];
       if (rank == sender)
       {
         vtkSmartPointer<vtkImageData> patch = MakePatch(held[std::size_t(r.LocalIndex)]);
+        patch->GetOrigin(geometry);
+        patch->GetSpacing(geometry + 3);
+        std::copy(patch->GetDirectionMatrix()->GetData(),
+          patch->GetDirectionMatrix()->GetData() + 9, geometry + 6);
+        controller->Send(geometry, 15, owners[id], PatchTag + 1);
         controller->Send(patch, owners[id], PatchTag);
       }
       else if (owners[id] == rank)
       {
         auto patch = vtkSmartPointer<vtkImageData>::New();
+        controller->Receive(geometry, 15, sender, PatchTag + 1);
         controller->Receive(patch, sender, PatchTag);
+        patch->SetOrigin(geometry);
+        patch->SetSpacing(geometry + 3);
+        patch->SetDirectionMatrix(geometry + 6);
         localIds.push_back(int(id));
         patches.push_back(patch);
       }

@@ -131,11 +131,12 @@ int vtkEntropyPatchReader::RequestInformation(
   vtkInformation* info = outputVector->GetInformationObject(0);
   info->Remove(vtkStreamingDemandDrivenPipeline::TIME_STEPS());
   info->Remove(vtkStreamingDemandDrivenPipeline::TIME_RANGE());
+  // Problems are reported by RequestData, where every process agrees on
+  // them: a process failing here alone (a file only some nodes see) would
+  // leave the others waiting in RequestData's collective steps.
   if (!this->FileName || !*this->FileName)
   {
-    this->LastError = "vtkEntropyPatchReader: no file name";
-    vtkErrorMacro(<< this->LastError);
-    return 0;
+    return 1;
   }
   try
   {
@@ -154,12 +155,9 @@ int vtkEntropyPatchReader::RequestInformation(
       }
     }
   }
-  catch (const std::exception& e)
+  catch (const std::exception&)
   {
-    // Reported (collectively) by RequestData; a pipeline stops here.
-    this->LastError = std::string("vtkEntropyPatchReader: ") + e.what();
-    vtkErrorMacro(<< this->LastError);
-    return 0;
+    // Read again, and reported, by RequestData.
   }
   return 1;
 }

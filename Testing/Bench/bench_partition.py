@@ -15,8 +15,8 @@ made here, see UNEVEN below):
    seconds its sampling took (apvRenderVolume --patch-report, the median of
    the timed frames). From these: the correlation between each estimate and
    the measured cost, the paper's premise.
-2. Measured runs. mpiexec -np K (1 thread per process), each process reading
-   its z slab, with each assignment: the z slabs as they are ("slabs", no
+2. Measured runs. mpiexec -np K (1 thread per process, fragment packages),
+   each process reading its z slab, with each assignment: the z slabs as they are ("slabs", no
    partitioner), contiguous, round robin, the paper's on entropy, LPT on
    entropy, LPT on the calibrated estimate. Runs are interleaved: round 1
    runs every (scene, K, method), then round 2. Recorded per process: the
@@ -113,8 +113,12 @@ def scene_file(o, scene):
 
 def run(o, scene, k, partition, cost, threads, extra=()):
     out = os.path.join(o.tmp, f"{scene}-np{k}-{partition}-{cost}")
+    # Fragments: the packages path's cheap mode (issue 8: the same image for
+    # 150x fewer bytes than samples), so that the frame times show the
+    # balance, not the exchange; slabs take the images path by themselves.
     cmd = [os.path.join(o.build, "bin", "apvRenderVolume"), "--scene-file", scene_file(o, scene),
-           "--size", o.size, "--repeat", str(o.repeat), "--output", out, "--threads", str(threads)]
+           "--size", o.size, "--repeat", str(o.repeat), "--output", out, "--threads", str(threads),
+           "--package", "fragments"]
     if partition != "none":
         cmd += ["--partition", partition, "--partition-cost", cost]
     cmd += list(extra)
@@ -227,6 +231,10 @@ def main():
                         "samples_imbalance": imbalance(samples),
                         "command": v["command"],
                     })
+                    # Saved as it grows, so that a failed run leaves the
+                    # measurements before it.
+                    with open(os.path.join(o.out, "partition.json"), "w") as f:
+                        json.dump(results, f, indent=1)
     with open(os.path.join(o.out, "partition.json"), "w") as f:
         json.dump(results, f, indent=1)
     write_report(o, results, scenes, ks)

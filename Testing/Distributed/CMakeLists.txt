@@ -107,12 +107,15 @@ add_test(NAME MPI.Partitioner.np2.nan
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --bad nan)
 add_test(NAME MPI.Partitioner.np2.constant
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --bad constant --method lpt)
+add_test(NAME MPI.Partitioner.np3.multiblock
+  COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvPartitionerTest> --input multiblock --method paper)
 # Empty blocks among the patches: left out.
 add_test(NAME MPI.Partitioner.np2.emptyBlocks
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvPartitionerTest> --input blocks --bad empty)
 set_tests_properties(MPI.Partitioner.np3.samplesCost MPI.Partitioner.np2.patchCount
   MPI.Partitioner.np4.fewerPatchesThanProcesses MPI.Partitioner.BadInput.components
   MPI.Partitioner.np2.nan MPI.Partitioner.np2.constant MPI.Partitioner.np2.emptyBlocks
+  MPI.Partitioner.np3.multiblock
   ${partitioner_tests}
   PROPERTIES LABELS mpi TIMEOUT 120)
 

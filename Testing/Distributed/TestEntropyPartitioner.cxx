@@ -3,7 +3,8 @@
 //   pieces      its z slab of VTK's extent split (patches move between
 //               processes),
 //   replicated  the whole volume (nothing moves),
-//   blocks      a vtkPartitionedDataSet of unequal blocks dealt round robin.
+//   blocks      a vtkPartitionedDataSet of unequal blocks dealt round robin,
+//   multiblock  the same in a vtkMultiBlockDataSet.
 // Then it checks that every patch lands on exactly one process, its owner;
 // that the metadata agree on every process and with an independent
 // histogram; and that the distributed mapper renders the patches as one
@@ -28,6 +29,7 @@
 #include "vtkInformation.h"
 #include "vtkIntArray.h"
 #include "vtkMPIController.h"
+#include "vtkMultiBlockDataSet.h"
 #include "vtkNew.h"
 #include "vtkPartitionedDataSet.h"
 #include "vtkPiecewiseFunction.h"
@@ -61,8 +63,10 @@ vtkSmartPointer<vtkImageData> Block(const int extent[6], const std::string& bad)
 {
   auto image = vtkSmartPointer<vtkImageData>::New();
   image->SetExtent(const_cast<int*>(extent));
-  image->SetOrigin(-3.0, 2.0, 5.0);
-  image->SetSpacing(0.9, 1.1, 1.0);
+  // Values that 6 significant digits do not hold (a CT's 0.95703125 mm):
+  // patches that move between processes must keep them to the bit.
+  image->SetOrigin(-3.0000001234567, 2.0, 5.0);
+  image->SetSpacing(0.95703125, 1.1, 1.0);
   vtkNew<vtkFloatArray> values;
   values->SetName("field");
   values->SetNumberOfComponents(bad == "components" ? 3 : 1);
@@ -143,8 +147,8 @@ struct Scene
     this->Volume->SetProperty(property);
     this->Renderer->AddVolume(this->Volume);
     vtkCamera* camera = this->Renderer->GetActiveCamera();
-    camera->SetFocalPoint(18.6, 24.0, 23.0);
-    camera->SetPosition(18.6 + 70.0, 24.0 + 45.0, 23.0 + 80.0);
+    camera->SetFocalPoint(20.0, 24.0, 23.0);
+    camera->SetPosition(20.0 + 70.0, 24.0 + 45.0, 23.0 + 80.0);
     camera->SetViewUp(0.0, 1.0, 0.0);
     camera->SetViewAngle(30.0);
     camera->SetClippingRange(20.0, 250.0);
@@ -248,7 +252,17 @@ int main(int argc, char* argv[])
             const int e[6] = { xs[i], xs[i + 1], ys[j], ys[j + 1], zs[k], zs[k + 1] };
             blocks->SetPartition(blocks->GetNumberOfPartitions(), Block(e, myBad));
           }
-    if (bad == "empty")
+    if (input == "multiblock")
+    {
+      // The same blocks in a vtkMultiBlockDataSet, with the null slots a
+      // distributed multiblock has for the blocks of other processes.
+      vtkNew<vtkMultiBlockDataSet> multi;
+      multi->SetNumberOfBlocks(blocks->GetNumberOfPartitions() + 1);
+      for (unsigned int p = 0; p < blocks->GetNumberOfPartitions(); ++p)
+        multi->SetBlock(p + 1, blocks->GetPartition(p));
+      mine = multi;
+    }
+    else if (bad == "empty")
     {
       // Blocks without a point, first and last: no patch (documented).
       vtkNew<vtkImageData> none, alsoNone;

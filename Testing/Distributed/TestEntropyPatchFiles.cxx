@@ -374,6 +374,11 @@ int main(int argc, char* argv[])
     // Missing metadata.
     std::string e = readError(dir + "/absent.patches.json");
     check(e.find("absent.patches.json") != std::string::npos, "missing metadata are named: " + e);
+    // Metadata that only some processes can read (a file missing on one
+    // node): an error on every process, not a hang.
+    e = readError(rank == ranks - 1 ? dir + "/only-elsewhere.patches.json" : index);
+    check(!e.empty() && (ranks == 1 || rank == ranks - 1 || e.find("process") != std::string::npos),
+      "metadata missing on one process fail on all: " + e);
     // A write into a folder that does not exist: an error naming it, and
     // the existing files untouched.
     e = write(partitioner, dir + "/no/such/folder/volume.patches.json");
