@@ -177,6 +177,8 @@ def main():
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--size", default="384x384")
+    ap.add_argument("--report-only", action="store_true",
+                    help="write README.md again from OUT/partition.json, without running")
     o = ap.parse_args()
     o.root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     o.build = os.path.abspath(o.build)
@@ -186,6 +188,13 @@ def main():
     os.makedirs(o.out, exist_ok=True)
     scenes = o.scenes.split(",")
     ks = [int(k) for k in o.np.split(",")]
+    if o.report_only:
+        with open(os.path.join(o.out, "partition.json")) as f:
+            results = json.load(f)
+        o.size, o.repeat, o.rounds = results["size"], results["repeat"], results["rounds"]
+        write_report(o, results, scenes, ks)
+        print(f"wrote {os.path.join(o.out, 'README.md')}")
+        return
 
     results = {"date": datetime.date.today().isoformat(), "machine": platform.node(),
                "cores": os.cpu_count(), "size": o.size, "repeat": o.repeat, "rounds": o.rounds,
@@ -222,8 +231,12 @@ def main():
                                        v.get("sampling-cpu-seconds-per-process-last", "")))
                     samples = floats(v.get("samples-per-process",
                                            v.get("samples-per-process-last", "")))
+                    frames = floats(v.get("render-seconds-all", ""))
                     runs.append({
                         "frame": float(v["render-seconds-median"].split()[0]),
+                        # After the first (which builds the table and every
+                        # block's patch statistics).
+                        "frame_steady": med(frames[1:]) if len(frames) > 1 else float("nan"),
                         "estimated": floats(v.get("estimated-load-per-process", "")),
                         "cpu": cpu, "samples": samples,
                         "cpu_max": max(cpu),
@@ -287,14 +300,17 @@ def write_report(o, results, scenes, ks):
         "the assignment believed), and the speed-up of the sampling phase over the",
         "contiguous baseline (largest CPU seconds of contiguous over this one's). Each process",
         "samples with one thread; above 2 processes they share this VM's 2 cores, which",
-        "CPU seconds do not see.",
+        "CPU seconds do not see. Frame: the median of the timed frames after the first when",
+        "the run has them (\"steady\"); otherwise the median of all, which with 2 frames is",
+        "the slower, the first, whose setup (the table, every block's patch statistics) grows",
+        "with the number of blocks. Wall times above 2 processes measure the time-sharing.",
         "",
     ]
     for scene in scenes:
         runs = results["scenes"][scene]["runs"]
         lines += [f"### {scene}", "",
-                  "| K | assignment | sampling CPU s, max (range) | imbalance, CPU | imbalance, samples | imbalance, estimated | speed-up over contiguous | frame (s) |",
-                  "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+                  "| K | assignment | sampling CPU s, max (range) | imbalance, CPU | imbalance, samples | imbalance, estimated | speed-up over contiguous | frame (s) | steady frame (s) |",
+                  "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for k in ks:
             base = med([r["cpu_max"] for r in runs.get(f"{k}:contiguous", [])])
             for name, _, _ in CONFIGS:
@@ -304,10 +320,11 @@ def write_report(o, results, scenes, ks):
                 cpu = [r["cpu_max"] for r in rs]
                 est = imbalance(rs[0]["estimated"]) if rs[0]["estimated"] else float("nan")
                 frame = med([r["frame"] for r in rs])
+                steady = med([r.get("frame_steady", float("nan")) for r in rs])
                 lines.append(
                     f"| {k} | {name} | {med(cpu):.3f} ({spread(cpu)}) | {med([r['cpu_imbalance'] for r in rs]):.2f} | "
                     f"{med([r['samples_imbalance'] for r in rs]):.2f} | {est:.2f} | {base / med(cpu):.2f}x | "
-                    f"{frame:.2f} |")
+                    f"{frame:.2f} | {'-' if math.isnan(steady) else f'{steady:.2f}'} |")
         lines.append("")
     lines += [
         "## 3. Simulated, K = 2 to 160",
