@@ -262,6 +262,13 @@ def spread(values):
     return f"{min(values):.3g}-{max(values):.3g}" if len(values) > 1 else "-"
 
 
+def ratios(base, values):
+    """Per round: the speed-up of `values` over `base` measured in the same
+    round (the VM's speed drifts between rounds; within one, the runs of a
+    scene and process count follow each other)."""
+    return [b / v for b, v in zip(base, values) if v > 0]
+
+
 def write_report(o, results, scenes, ks):
     lines = [
         "# The entropy partitioner: measured load balance (issue 9)",
@@ -298,7 +305,9 @@ def write_report(o, results, scenes, ks):
         "The largest sampling CPU seconds of a process (median over rounds, range), its ratio",
         "to the mean (imbalance), the same ratio for samples, the estimated imbalance (what",
         "the assignment believed), and the speed-up of the sampling phase over the",
-        "contiguous baseline (largest CPU seconds of contiguous over this one's). Each process",
+        "contiguous baseline (largest CPU seconds of contiguous over this one's, in the same",
+        "round; median and range over rounds: the VM's speed drifts between rounds by up to",
+        "a third, more than between neighbouring runs). Each process",
         "samples with one thread; above 2 processes they share this VM's 2 cores, which",
         "CPU seconds do not see. Frame: the median of the timed frames after the first when",
         "the run has them (\"steady\"); otherwise the median of all, which with 2 frames is",
@@ -309,10 +318,10 @@ def write_report(o, results, scenes, ks):
     for scene in scenes:
         runs = results["scenes"][scene]["runs"]
         lines += [f"### {scene}", "",
-                  "| K | assignment | sampling CPU s, max (range) | imbalance, CPU | imbalance, samples | imbalance, estimated | speed-up over contiguous | frame (s) | steady frame (s) |",
+                  "| K | assignment | sampling CPU s, max (range) | imbalance, CPU | imbalance, samples | imbalance, estimated | speed-up over contiguous (range) | frame (s) | steady frame (s) |",
                   "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
         for k in ks:
-            base = med([r["cpu_max"] for r in runs.get(f"{k}:contiguous", [])])
+            base = [r["cpu_max"] for r in runs.get(f"{k}:contiguous", [])]
             for name, _, _ in CONFIGS:
                 rs = runs.get(f"{k}:{name}", [])
                 if not rs:
@@ -323,7 +332,8 @@ def write_report(o, results, scenes, ks):
                 steady = med([r.get("frame_steady", float("nan")) for r in rs])
                 lines.append(
                     f"| {k} | {name} | {med(cpu):.3f} ({spread(cpu)}) | {med([r['cpu_imbalance'] for r in rs]):.2f} | "
-                    f"{med([r['samples_imbalance'] for r in rs]):.2f} | {est:.2f} | {base / med(cpu):.2f}x | "
+                    f"{med([r['samples_imbalance'] for r in rs]):.2f} | {est:.2f} | "
+                    f"{med(ratios(base, cpu)):.2f}x ({spread(ratios(base, cpu))}) | "
                     f"{frame:.2f} | {'-' if math.isnan(steady) else f'{steady:.2f}'} |")
         lines.append("")
     lines += [
