@@ -17,7 +17,8 @@
 //                   [--compositing-path auto|packages|images]
 //                   [--partition none|paper|contiguous|round-robin|lpt]
 //                   [--partition-patch-size CELLS] [--partition-cost entropy|samples]
-//                   [--patch-report FILE.csv]
+//                   [--patch-report FILE.csv] [--write-patches INDEX.json]
+//                   [--patches INDEX.json]   (the volume from stored patches)
 //   mpiexec -n K apvRenderVolume --scene-file JSON ...   (distributed; rank 0 writes)
 //   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
 #include "AtomicFile.h"
@@ -25,11 +26,14 @@
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
 #include "vtkEntropyPartitioner.h"
+#include "vtkEntropyPatchReader.h"
+#include "vtkEntropyPatchWriter.h"
 
 #include "vtkCamera.h"
 #include "vtkCommand.h"
 #include "vtkCommunicator.h"
 #include "vtkDataArray.h"
+#include "vtkExecutive.h"
 #include "vtkExtentTranslator.h"
 #include "vtkExtractVOI.h"
 #include "vtkFieldData.h"
@@ -100,6 +104,12 @@ struct Options
   int PartitionPatchSize = 32;
   std::string PartitionCost = "entropy";
   std::string PatchReport; ///< per-patch estimates and measured costs (CSV)
+  /// Stores the partitioner's patches with their metadata (an index path).
+  std::string WritePatches;
+  /// Renders stored patches (an index or series path) instead of the scene
+  /// file's volume: each process reads the metadata, assigns, and reads
+  /// its own patches only.
+  std::string Patches;
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -119,7 +129,8 @@ struct Options
        "         [--compositing-path auto|packages|images]\n"
        "         [--partition none|paper|contiguous|round-robin|lpt]\n"
        "         [--partition-patch-size CELLS] [--partition-cost entropy|samples]\n"
-       "         [--patch-report FILE.csv] [--print-volume-info]\n";
+       "         [--patch-report FILE.csv] [--write-patches INDEX.json]\n"
+       "         [--patches INDEX.json] [--print-volume-info]\n";
   std::exit(2);
 }
 
@@ -225,6 +236,10 @@ Options Parse(int argc, char* argv[])
         o.PartitionCost = value();
       else if (a == "--patch-report")
         o.PatchReport = value();
+      else if (a == "--write-patches")
+        o.WritePatches = value();
+      else if (a == "--patches")
+        o.Patches = value();
       else if (a == "--print-volume-info")
         o.PrintVolumeInfo = true;
       else
@@ -258,8 +273,13 @@ Options Parse(int argc, char* argv[])
     Usage("--partition-cost takes entropy or samples");
   if (o.PartitionPatchSize < 1)
     Usage("--partition-patch-size takes a positive number of cells");
-  if (!o.PatchReport.empty() && o.Partition == "none")
-    Usage("--patch-report needs --partition");
+  if ((!o.PatchReport.empty() || !o.WritePatches.empty()) && o.Partition == "none")
+    Usage("--patch-report and --write-patches need --partition");
+  if (!o.Patches.empty() &&
+    (o.SceneFile.empty() || o.Mapper != "apv" || o.PrintVolumeInfo || !o.WritePatches.empty() ||
+      !o.PatchReport.empty()))
+    Usage("--patches needs --scene-file (its camera and transfer function) and --mapper apv, "
+          "and takes neither --write-patches, --patch-report nor --print-volume-info");
   if (o.Partition != "none" && o.Mapper != "apv")
     Usage("--partition needs --mapper apv");
   if (o.DepthSlices < 0 || o.TableSize < 0)
@@ -528,15 +548,27 @@ int main(int argc, char* argv[])
     // (raw and zfp: its slices only). Every process must agree that all
     // read theirs before any renders: a process that failed alone would
     // leave the others waiting in the first frame.
-    const bool pieces = ranks > 1 && options.Mapper == "apv" && !options.SceneFile.empty();
+    const bool stored = !options.Patches.empty();
+    const bool pieces =
+      ranks > 1 && options.Mapper == "apv" && !options.SceneFile.empty() && !stored;
     apvScenes::Scene scene;
     std::string readError;
     try
     {
-      scene = options.SceneFile.empty()
-        ? apvScenes::MakeScene(options.Scene, options.File, options.Points)
-        : pieces ? apvScenes::LoadSceneFile(options.SceneFile, rank, ranks)
-                 : apvScenes::LoadSceneFile(options.SceneFile);
+      if (stored)
+      {
+        // The scene file's camera and transfer function; the volume comes
+        // from the patches.
+        scene.File = apvScenes::ReadSceneFile(options.SceneFile);
+        scene.Property = apvScenes::MakeVolumeProperty(scene.File->TransferFunction);
+      }
+      else
+      {
+        scene = options.SceneFile.empty()
+          ? apvScenes::MakeScene(options.Scene, options.File, options.Points)
+          : pieces ? apvScenes::LoadSceneFile(options.SceneFile, rank, ranks)
+                   : apvScenes::LoadSceneFile(options.SceneFile);
+      }
     }
     catch (const std::exception& e)
     {
@@ -573,16 +605,41 @@ int main(int argc, char* argv[])
     vtkNew<vtkFixedPointVolumeRayCastMapper> fixedPoint;
     vtkNew<vtkGPUVolumeRayCastMapper> gpu;
     vtkNew<vtkEntropyPartitioner> partitioner;
+    vtkNew<vtkEntropyPatchReader> patchReader;
     if (ranks > 1 && options.Mapper != "apv")
     {
       throw std::runtime_error("only --mapper apv renders distributed (" + std::to_string(ranks) +
         " processes); run VTK's mappers on one process");
     }
-    if (pieces)
+    const int assignment = options.Partition == "contiguous"
+      ? vtkEntropyPartitioner::CONTIGUOUS_ASSIGNMENT
+      : options.Partition == "round-robin" ? vtkEntropyPartitioner::ROUND_ROBIN_ASSIGNMENT
+      : options.Partition == "lpt"         ? vtkEntropyPartitioner::LPT_ASSIGNMENT
+                                           : vtkEntropyPartitioner::PAPER_ASSIGNMENT;
+    const int cost = options.PartitionCost == "samples"
+      ? vtkEntropyPartitioner::ADAPTIVE_SAMPLES_COST
+      : vtkEntropyPartitioner::ENTROPY_COST;
+    if (stored)
+    {
+      patchReader->SetFileName(options.Patches.c_str());
+      patchReader->SetAssignmentMethod(assignment);
+      patchReader->SetCostEstimate(cost);
+      vtkNew<ErrorText> errors;
+      patchReader->AddObserver(vtkCommand::ErrorEvent, errors);
+      patchReader->GetExecutive()->AddObserver(vtkCommand::ErrorEvent, errors);
+      patchReader->Update();
+      if (!errors->Text.empty() || *patchReader->GetLastError())
+      {
+        throw std::runtime_error(
+          *patchReader->GetLastError() ? patchReader->GetLastError() : errors->Text.c_str());
+      }
+      ours->SetInputConnection(patchReader->GetOutputPort());
+    }
+    else if (pieces)
     {
       ours->SetInputData(scene.Image);
     }
-    else if (options.Mapper == "apv" && ranks > 1)
+    else if (options.Mapper == "apv" && ranks > 1 && scene.Image)
     {
       // This process's piece of the whole extent, as VTK's streaming
       // pipeline cuts it (neighbouring pieces share a point layer). The
@@ -604,7 +661,7 @@ int main(int argc, char* argv[])
     }
     if (options.Mapper == "apv")
     {
-      if (ranks == 1)
+      if (ranks == 1 && !stored)
       {
         ours->SetInputData(scene.Image);
       }
@@ -658,21 +715,30 @@ int main(int argc, char* argv[])
         // assigned and moved to their owners before the mapper sees them.
         partitioner->SetInputDataObject(ours->GetInputDataObject(0, 0));
         partitioner->SetPatchSize(options.PartitionPatchSize);
-        partitioner->SetAssignmentMethod(options.Partition == "contiguous"
-            ? vtkEntropyPartitioner::CONTIGUOUS_ASSIGNMENT
-            : options.Partition == "round-robin" ? vtkEntropyPartitioner::ROUND_ROBIN_ASSIGNMENT
-            : options.Partition == "lpt"         ? vtkEntropyPartitioner::LPT_ASSIGNMENT
-                                                 : vtkEntropyPartitioner::PAPER_ASSIGNMENT);
-        partitioner->SetCostEstimate(options.PartitionCost == "samples"
-            ? vtkEntropyPartitioner::ADAPTIVE_SAMPLES_COST
-            : vtkEntropyPartitioner::ENTROPY_COST);
-        partitioner->SetMeasureAdaptiveSamples(!options.PatchReport.empty());
+        partitioner->SetAssignmentMethod(assignment);
+        partitioner->SetCostEstimate(cost);
+        // The calibrated estimate is measured for the report, and stored
+        // beside the entropy when the patches are written.
+        partitioner->SetMeasureAdaptiveSamples(
+          !options.PatchReport.empty() || !options.WritePatches.empty());
         vtkNew<ErrorText> errors;
         partitioner->AddObserver(vtkCommand::ErrorEvent, errors);
         partitioner->Update();
         if (!errors->Text.empty())
         {
           throw std::runtime_error("the entropy partitioner failed: " + errors->Text);
+        }
+        if (!options.WritePatches.empty())
+        {
+          vtkNew<vtkEntropyPatchWriter> writer;
+          writer->SetInputConnection(partitioner->GetOutputPort());
+          writer->SetFileName(options.WritePatches.c_str());
+          writer->Write();
+          if (*writer->GetLastError())
+          {
+            throw std::runtime_error(writer->GetLastError());
+          }
+          std::cout << "patches-written: " << options.WritePatches << "\n";
         }
         ours->SetInputConnection(partitioner->GetOutputPort());
       }
@@ -733,7 +799,7 @@ int main(int argc, char* argv[])
       }
       // Whole frames for both mappers: casting, compositing and drawing.
       seconds.push_back(timer->GetElapsedTime());
-      if (options.Partition != "none")
+      if (options.Partition != "none" && !stored)
       {
         splits.push_back(ours->GetDistributedFrame()->GetLastSummary());
       }
@@ -765,9 +831,25 @@ int main(int argc, char* argv[])
       mpi.Controller->AllReduce(mine, largest, 2, vtkCommunicator::MAX_OP);
       mpi.Controller->AllReduce(mine, total, 2, vtkCommunicator::SUM_OP);
     }
-    if (options.Partition != "none")
+    if (options.Partition != "none" && !stored)
     {
       ReportPartition(options, partitioner, splits, mpi.Controller, rank, ranks);
+    }
+    if (stored)
+    {
+      // What each process read: the point of storing the metadata.
+      double read[2] = { double(patchReader->GetNumberOfPatchesRead()),
+        patchReader->GetLastReadSeconds() };
+      double most[2] = { read[0], read[1] }, fewest[2] = { read[0], read[1] };
+      if (mpi.Controller)
+      {
+        mpi.Controller->AllReduce(read, most, 2, vtkCommunicator::MAX_OP);
+        mpi.Controller->AllReduce(read, fewest, 2, vtkCommunicator::MIN_OP);
+      }
+      std::cout << "patches: " << patchReader->GetNumberOfPatches() << "\n"
+                << "patches-read-per-process-min: " << fewest[0] << "\n"
+                << "patches-read-per-process-max: " << most[0] << "\n"
+                << "patch-read-seconds-max: " << most[1] << "\n";
     }
     if (rank != 0)
     {

@@ -55,6 +55,37 @@ if [ -f "$raw" ]; then
     echo "FAILED: the raw scene did not render"; tail -5 "$temp"/raw-*.log; fail=1
   fi
 fi
+# Stored patches: 2 processes partition the volume and write the patches
+# with their metadata; 3 processes then render from them, each reading the
+# metadata and its own patches only; the image is the single-process one.
+patches="$temp/patches/engine.patches.json"
+mkdir -p "$temp/patches"
+if timeout --kill-after=10 120 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 \
+    "$renderer" "${common[@]}" --partition paper --partition-patch-size 16 \
+    --write-patches "$patches" --output "$temp/write" > "$temp/write.log" 2>&1 &&
+  timeout --kill-after=10 120 "$mpiexec" --allow-run-as-root --oversubscribe -np 3 \
+    "$renderer" "${common[@]}" --patches "$patches" --partition lpt \
+    --output "$temp/stored" > "$temp/stored.log" 2>&1; then
+  total=$(sed -n 's/^patches: //p' "$temp/stored.log")
+  most=$(sed -n 's/^patches-read-per-process-max: //p' "$temp/stored.log")
+  psnr=$("$compare" --reference "$temp/one.exr" --image "$temp/stored.exr" | sed -n 's/^psnr-db: //p')
+  if [ -z "$total" ] || [ -z "$most" ] || ! awk -v m="$most" -v t="$total" 'BEGIN { exit !(m > 0 && m < t) }'; then
+    echo "FAILED: stored patches: each process should read a share ($most of $total)"; fail=1
+  elif ! awk -v p="$psnr" 'BEGIN { exit !(p > 80) }'; then
+    echo "FAILED: stored patches on 3 processes: PSNR $psnr dB (want > 80)"; fail=1
+  else
+    echo "stored patches on 3 processes: at most $most of $total read by one, PSNR $psnr dB against one process"
+  fi
+else
+  echo "FAILED: writing or rendering stored patches"; tail -n 5 "$temp/write.log" "$temp/stored.log"; fail=1
+fi
+timeout --kill-after=10 60 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 \
+  "$renderer" "${common[@]}" --patches "$temp/patches/absent.patches.json" \
+  --output "$temp/absent" > "$temp/absent.log" 2>&1
+status=$?
+if [ $status -eq 0 ] || [ $status -eq 124 ] || ! grep -q "absent.patches.json" "$temp/absent.log"; then
+  echo "FAILED: missing patch metadata under mpiexec: exit $status"; tail -5 "$temp/absent.log"; fail=1
+fi
 # A volume no process can read: every process stops with the error, none
 # waits for the others (the timeout catches a hang).
 sed 's|"file": "[^"]*"|"file": "/nonexistent/volume.zfp"|' "$scenes/engine.json" > "$temp/missing.json"
