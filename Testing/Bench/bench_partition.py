@@ -275,6 +275,8 @@ def write_report(o, results, scenes, ks):
         "",
         f"Measured {results['date']} on this {results['cores']}-core VM; images {o.size}, "
         f"{o.repeat} timed frames per run (median), {o.rounds} interleaved rounds.",
+        "What the figures say is in the top-level README (\"Load balancing: the entropy",
+        "partitioner\", Measured); the per-patch costs are in patches-SCENE-SIZE.csv.",
         "",
         "Reproduce:",
         "",
