@@ -112,6 +112,32 @@ PatchRecord MeasurePatch(vtkImageData* image, vtkDataArray* scalars, const Point
     "' has the unsupported type " + scalars->GetDataTypeAsString());
 }
 
+std::vector<double> AllGatherDoubles(
+  vtkMultiProcessController* controller, const std::vector<double>& mine)
+{
+  const int size = controller ? controller->GetNumberOfProcesses() : 1;
+  if (size <= 1)
+  {
+    return mine;
+  }
+  vtkIdType count = vtkIdType(mine.size());
+  std::vector<vtkIdType> counts(static_cast<std::size_t>(size), 0),
+    offsets(static_cast<std::size_t>(size), 0);
+  controller->AllGather(&count, counts.data(), 1);
+  vtkIdType total = 0;
+  for (int r = 0; r < size; ++r)
+  {
+    offsets[std::size_t(r)] = total;
+    total += counts[std::size_t(r)];
+  }
+  std::vector<double> all(std::size_t(total), 0.0);
+  // A zero-length send needs a valid pointer all the same.
+  double none = 0.0;
+  controller->AllGatherV(mine.empty() ? &none : mine.data(), all.empty() ? &none : all.data(),
+    count, counts.data(), offsets.data());
+  return all;
+}
+
 std::vector<PatchRecord> AllGatherRecords(
   vtkMultiProcessController* controller, const std::vector<PatchRecord>& mine)
 {
@@ -120,25 +146,7 @@ std::vector<PatchRecord> AllGatherRecords(
   {
     Pack(mine[i], packed.data() + i * RecordDoubles);
   }
-  std::vector<double> all = packed;
-  const int size = controller ? controller->GetNumberOfProcesses() : 1;
-  if (size > 1)
-  {
-    vtkIdType count = vtkIdType(packed.size());
-    std::vector<vtkIdType> counts(std::size_t(size), 0), offsets(std::size_t(size), 0);
-    controller->AllGather(&count, counts.data(), 1);
-    vtkIdType total = 0;
-    for (int r = 0; r < size; ++r)
-    {
-      offsets[std::size_t(r)] = total;
-      total += counts[std::size_t(r)];
-    }
-    all.assign(std::size_t(total), 0.0);
-    // A zero-length send needs a valid pointer all the same.
-    double none = 0.0;
-    controller->AllGatherV(packed.empty() ? &none : packed.data(), all.empty() ? &none : all.data(),
-      count, counts.data(), offsets.data());
-  }
+  const std::vector<double> all = AllGatherDoubles(controller, packed);
   std::vector<PatchRecord> records;
   for (std::size_t i = 0; i + RecordDoubles <= all.size(); i += RecordDoubles)
   {

@@ -51,6 +51,11 @@ struct PatchRecord
 PatchRecord MeasurePatch(vtkImageData* image, vtkDataArray* scalars, const PointExtent& extent,
   const HistogramBins& bins, bool samples);
 
+/// Every process's doubles, concatenated in rank order, on every process
+/// (collective; `controller` may be null for one process).
+std::vector<double> AllGatherDoubles(
+  vtkMultiProcessController* controller, const std::vector<double>& mine);
+
 /// Every process's records, on every process (collective; `controller`
 /// may be null for one process).
 std::vector<PatchRecord> AllGatherRecords(

@@ -183,6 +183,16 @@ int vtkEntropyPartitioner::RequestData(
   // Every check below is agreed on by every process before it acts on it,
   // so that a process with bad input cannot leave the others waiting.
   std::string problem;
+  // Every process learns of the first process's problem, and all stop.
+  auto agreedFailure = [&]
+  {
+    problem = apv::AgreeOnProblem(controller, problem);
+    if (!problem.empty())
+    {
+      vtkErrorMacro(<< problem);
+    }
+    return !problem.empty();
+  };
   std::vector<vtkImageData*> images;
   bool imageInput = false;
   if (auto* image = vtkImageData::SafeDownCast(input))
@@ -233,10 +243,8 @@ int vtkEntropyPartitioner::RequestData(
     }
     scalars.push_back(array);
   }
-  problem = apv::AgreeOnProblem(controller, problem);
-  if (!problem.empty())
+  if (agreedFailure())
   {
-    vtkErrorMacro(<< problem);
     return 0;
   }
 
@@ -316,10 +324,8 @@ int vtkEntropyPartitioner::RequestData(
   {
     problem = e.what();
   }
-  problem = apv::AgreeOnProblem(controller, problem);
-  if (!problem.empty())
+  if (agreedFailure())
   {
-    vtkErrorMacro(<< problem);
     return 0;
   }
   const bool samples = this->CostEstimate == ADAPTIVE_SAMPLES_COST;
@@ -345,10 +351,8 @@ int vtkEntropyPartitioner::RequestData(
   {
     problem = e.what();
   }
-  problem = apv::AgreeOnProblem(controller, problem);
-  if (!problem.empty())
+  if (agreedFailure())
   {
-    vtkErrorMacro(<< problem);
     return 0;
   }
   this->LastMeasureSeconds = SecondsSince(start);

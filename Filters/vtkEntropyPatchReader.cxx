@@ -180,6 +180,17 @@ int vtkEntropyPatchReader::RequestData(
   const int rank = controller ? controller->GetLocalProcessId() : 0;
 
   std::string problem;
+  // Every process learns of the first process's problem, and all stop.
+  auto agreedFailure = [&]
+  {
+    problem = apv::AgreeOnProblem(controller, problem);
+    if (!problem.empty())
+    {
+      this->LastError = "vtkEntropyPatchReader: " + problem;
+      vtkErrorMacro(<< this->LastError);
+    }
+    return !problem.empty();
+  };
   apv::PatchIndex index;
   std::string indexPath = this->FileName ? this->FileName : "";
   try
@@ -218,11 +229,8 @@ int vtkEntropyPatchReader::RequestData(
   {
     problem = e.what();
   }
-  problem = apv::AgreeOnProblem(controller, problem);
-  if (!problem.empty())
+  if (agreedFailure())
   {
-    this->LastError = "vtkEntropyPatchReader: " + problem;
-    vtkErrorMacro(<< this->LastError);
     return 0;
   }
 
@@ -254,11 +262,8 @@ int vtkEntropyPatchReader::RequestData(
   {
     problem = e.what();
   }
-  problem = apv::AgreeOnProblem(controller, problem);
-  if (!problem.empty())
+  if (agreedFailure())
   {
-    this->LastError = "vtkEntropyPatchReader: " + problem;
-    vtkErrorMacro(<< this->LastError);
     return 0;
   }
   output->SetNumberOfPartitions(static_cast<unsigned int>(patches.size()));

@@ -277,24 +277,7 @@ void vtkEntropyPatchWriter::WriteData()
   }
 
   // Every patch's file and size, on the root.
-  std::vector<double> all = idsAndBytes;
-  if (controller)
-  {
-    vtkIdType count = vtkIdType(idsAndBytes.size());
-    std::vector<vtkIdType> counts(static_cast<std::size_t>(size), 0),
-      offsets(static_cast<std::size_t>(size), 0);
-    controller->AllGather(&count, counts.data(), 1);
-    vtkIdType total = 0;
-    for (int r = 0; r < size; ++r)
-    {
-      offsets[std::size_t(r)] = total;
-      total += counts[std::size_t(r)];
-    }
-    all.assign(std::size_t(total), 0.0);
-    double none = 0.0;
-    controller->AllGatherV(idsAndBytes.empty() ? &none : idsAndBytes.data(),
-      all.empty() ? &none : all.data(), count, counts.data(), offsets.data());
-  }
+  const std::vector<double> all = apv::AllGatherDoubles(controller, idsAndBytes);
 
   // The root commits: the index (or the step's index, then the series).
   int committed = 1;
