@@ -1,14 +1,13 @@
 # Scenes shared by the command-line renderer, the regression tests and the
-# benchmarks, and the renderer itself (README command 1).
-# Scene files (SceneFile.cxx) read JSON with nlohmann-json, zfp streams with
-# the zfp library and InVesalius projects with libarchive (found at the top).
-add_library(apvScenes STATIC Scenes.cxx SceneFile.cxx)
+# benchmarks, and the renderer itself (README command 1). Scene files are
+# the IO module's (IO/SceneFile.h).
+add_library(apvScenes STATIC Scenes.cxx)
 target_include_directories(apvScenes PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(apvScenes
-  PUBLIC VTK::CommonCore VTK::CommonDataModel VTK::RenderingCore VTK::RenderingVolume
-  PRIVATE AdaptiveVolume::Filters VTK::IOLegacy VTK::IOImage VTK::IOXML VTK::IOXMLParser
-    VTK::ImagingCore VTK::CommonExecutionModel
-    nlohmann_json::nlohmann_json zfp::zfp LibArchive::LibArchive apv_warnings)
+  PUBLIC AdaptiveVolume::IO VTK::CommonCore VTK::CommonDataModel VTK::RenderingCore
+    VTK::RenderingVolume
+  PRIVATE AdaptiveVolume::Filters VTK::IOLegacy VTK::IOImage VTK::ImagingCore
+    VTK::CommonExecutionModel apv_warnings)
 
 add_executable(apvRenderVolume apvRenderVolume.cxx)
 # The distributed frame's summary is a private header of the module.

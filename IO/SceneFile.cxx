@@ -25,6 +25,8 @@
 #include <nlohmann/json.hpp>
 #include <zfp.h>
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -377,6 +379,80 @@ vtkSmartPointer<vtkImageData> ReadRaw(
   return image;
 }
 
+/// The zfp library, loaded with its own symbols first. ParaView's processes
+/// (pvbatch, pvpython, the GUI) load libcfitsio, which exports
+/// stream_open, stream_close, stream_size and stream_flush too; libzfp
+/// calls its own through the PLT, so a libzfp linked the usual way, or
+/// loaded with the plugin, would run cfitsio's functions on zfp's bit
+/// streams (found as a crash in stream_open under pvbatch). RTLD_DEEPBIND
+/// makes libzfp, and this code through dlsym, use zfp's own.
+struct ZfpLibrary
+{
+  decltype(&zfp_field_3d) field_3d = nullptr;
+  decltype(&zfp_field_free) field_free = nullptr;
+  decltype(&zfp_stream_open) stream_open = nullptr;
+  decltype(&zfp_stream_close) stream_close = nullptr;
+  decltype(&zfp_stream_set_precision) set_precision = nullptr;
+  decltype(&zfp_stream_maximum_size) maximum_size = nullptr;
+  decltype(&zfp_stream_set_bit_stream) set_bit_stream = nullptr;
+  decltype(&zfp_stream_rewind) rewind = nullptr;
+  decltype(&zfp_stream_align) align = nullptr;
+  decltype(&zfp_stream_compressed_size) compressed_size = nullptr;
+  decltype(&zfp_decompress) decompress = nullptr;
+  decltype(&zfp_decode_block_float_3) decode_block_float_3 = nullptr;
+  decltype(&zfp_decode_block_double_3) decode_block_double_3 = nullptr;
+  decltype(&::stream_open) bitstream_open = nullptr;
+  decltype(&::stream_close) bitstream_close = nullptr;
+  std::string Error;
+
+  static const ZfpLibrary& Get()
+  {
+    static const ZfpLibrary library;
+    return library;
+  }
+
+private:
+  ZfpLibrary()
+  {
+    int flags = RTLD_NOW | RTLD_LOCAL;
+#if !defined(__SANITIZE_ADDRESS__)
+    // (AddressSanitizer refuses RTLD_DEEPBIND; its builds load no cfitsio.)
+    flags |= RTLD_DEEPBIND;
+#endif
+    void* handle = dlopen(APV_ZFP_LIBRARY, flags);
+    if (!handle)
+    {
+      const char* why = dlerror();
+      this->Error = std::string("cannot load the zfp library " APV_ZFP_LIBRARY ": ") +
+        (why ? why : "unknown error");
+      return;
+    }
+    const auto bind = [&](auto& function, const char* name)
+    {
+      function = reinterpret_cast<std::remove_reference_t<decltype(function)>>(dlsym(handle, name));
+      if (!function && this->Error.empty())
+      {
+        this->Error = std::string("the zfp library " APV_ZFP_LIBRARY " has no ") + name;
+      }
+    };
+    bind(this->field_3d, "zfp_field_3d");
+    bind(this->field_free, "zfp_field_free");
+    bind(this->stream_open, "zfp_stream_open");
+    bind(this->stream_close, "zfp_stream_close");
+    bind(this->set_precision, "zfp_stream_set_precision");
+    bind(this->maximum_size, "zfp_stream_maximum_size");
+    bind(this->set_bit_stream, "zfp_stream_set_bit_stream");
+    bind(this->rewind, "zfp_stream_rewind");
+    bind(this->align, "zfp_stream_align");
+    bind(this->compressed_size, "zfp_stream_compressed_size");
+    bind(this->decompress, "zfp_decompress");
+    bind(this->decode_block_float_3, "zfp_decode_block_float_3");
+    bind(this->decode_block_double_3, "zfp_decode_block_double_3");
+    bind(this->bitstream_open, "stream_open");
+    bind(this->bitstream_close, "stream_close");
+  }
+};
+
 /// A headerless zfp stream in fixed-precision mode, as `zfp -z ... -p N`
 /// writes it (values x fastest).
 // Decodes the stream block by block (4 x 4 x 4 values, x fastest, blocks
@@ -384,7 +460,8 @@ vtkSmartPointer<vtkImageData> ReadRaw(
 // values of slices [z0, z1] in `out` (dims[0] x dims[1] x (z1 - z0 + 1)).
 // Returns the bytes of stream read.
 template <typename T>
-std::size_t DecodeSlices(zfp_stream* zfp, const std::array<int, 3>& dims, int z0, int z1, T* out)
+std::size_t DecodeSlices(
+  const ZfpLibrary& lib, zfp_stream* zfp, const std::array<int, 3>& dims, int z0, int z1, T* out)
 {
   T block[64];
   const std::size_t nx = std::size_t(dims[0]), ny = std::size_t(dims[1]);
@@ -396,11 +473,11 @@ std::size_t DecodeSlices(zfp_stream* zfp, const std::array<int, 3>& dims, int z0
       {
         if constexpr (std::is_same_v<T, float>)
         {
-          zfp_decode_block_float_3(zfp, block);
+          lib.decode_block_float_3(zfp, block);
         }
         else
         {
-          zfp_decode_block_double_3(zfp, block);
+          lib.decode_block_double_3(zfp, block);
         }
         for (int z = bz; z < std::min(bz + 4, dims[2]); ++z)
         {
@@ -421,8 +498,8 @@ std::size_t DecodeSlices(zfp_stream* zfp, const std::array<int, 3>& dims, int z0
     }
   }
   // As zfp_decompress ends a stream: on the next whole word.
-  zfp_stream_align(zfp);
-  return zfp_stream_compressed_size(zfp);
+  lib.align(zfp);
+  return lib.compressed_size(zfp);
 }
 
 vtkSmartPointer<vtkImageData> ReadZfp(
@@ -438,34 +515,39 @@ vtkSmartPointer<vtkImageData> ReadZfp(
   const int z0 = piece ? piece[4] : 0, z1 = piece ? piece[5] : dims[2] - 1;
   vtkSmartPointer<vtkImageData> image =
     NewImage({ dims[0], dims[1], z1 - z0 + 1 }, type.VTKType, values);
+  const ZfpLibrary& lib = ZfpLibrary::Get();
+  if (!lib.Error.empty())
+  {
+    FailVolume(v.File, lib.Error);
+  }
   const zfp_type zt = type.VTKType == VTK_FLOAT ? zfp_type_float : zfp_type_double;
   std::unique_ptr<zfp_field, decltype(&zfp_field_free)> field(
-    zfp_field_3d(values->GetVoidPointer(0), zt, dims[0], dims[1], dims[2]), &zfp_field_free);
+    lib.field_3d(values->GetVoidPointer(0), zt, dims[0], dims[1], dims[2]), lib.field_free);
   std::unique_ptr<zfp_stream, decltype(&zfp_stream_close)> zfp(
-    zfp_stream_open(nullptr), &zfp_stream_close);
-  zfp_stream_set_precision(zfp.get(), static_cast<unsigned>(v.ZfpPrecision));
+    lib.stream_open(nullptr), lib.stream_close);
+  lib.set_precision(zfp.get(), static_cast<unsigned>(v.ZfpPrecision));
   // The decoder reads whole 64-bit words and trusts the stream to be long
   // enough: decode from a zero-padded copy of the largest size these dims
   // can take, then check how much of it the stream used.
-  const std::size_t maximum = zfp_stream_maximum_size(zfp.get(), field.get());
+  const std::size_t maximum = lib.maximum_size(zfp.get(), field.get());
   std::vector<std::uint64_t> buffer((std::max(maximum, bytes.size()) + 7) / 8 + 1, 0);
   std::memcpy(buffer.data(), bytes.data(), bytes.size());
   std::unique_ptr<bitstream, decltype(&stream_close)> stream(
-    stream_open(buffer.data(), buffer.size() * 8), &stream_close);
-  zfp_stream_set_bit_stream(zfp.get(), stream.get());
-  zfp_stream_rewind(zfp.get());
+    lib.bitstream_open(buffer.data(), buffer.size() * 8), lib.bitstream_close);
+  lib.set_bit_stream(zfp.get(), stream.get());
+  lib.rewind(zfp.get());
   std::size_t used = 0;
   if (!piece)
   {
-    used = zfp_decompress(zfp.get(), field.get());
+    used = lib.decompress(zfp.get(), field.get());
   }
   else
   {
     // Every process decodes the whole stream, so that every process checks
     // its length and agrees on the verdict.
     used = type.VTKType == VTK_FLOAT
-      ? DecodeSlices(zfp.get(), dims, z0, z1, static_cast<float*>(values->GetVoidPointer(0)))
-      : DecodeSlices(zfp.get(), dims, z0, z1, static_cast<double*>(values->GetVoidPointer(0)));
+      ? DecodeSlices(lib, zfp.get(), dims, z0, z1, static_cast<float*>(values->GetVoidPointer(0)))
+      : DecodeSlices(lib, zfp.get(), dims, z0, z1, static_cast<double*>(values->GetVoidPointer(0)));
     image->SetExtent(0, dims[0] - 1, 0, dims[1] - 1, z0, z1);
   }
   // The stream ends on a whole word; the file may or may not be padded to it.

@@ -21,7 +21,8 @@
 #ifndef apv_SceneFile_h
 #define apv_SceneFile_h
 
-#include "vtkImageData.h" // For vtkSmartPointer<vtkImageData>
+#include "vtkAdaptiveVolumeIOModule.h" // For export macro
+#include "vtkImageData.h"              // For vtkSmartPointer<vtkImageData>
 #include "vtkSmartPointer.h"
 #include "vtkVolumeProperty.h" // For vtkSmartPointer<vtkVolumeProperty>
 
@@ -37,7 +38,7 @@ namespace apvScenes
 {
 
 /// A bad scene file; the message names the file and the key or path.
-class SceneError : public std::runtime_error
+class VTKADAPTIVEVOLUMEIO_EXPORT SceneError : public std::runtime_error
 {
 public:
   using std::runtime_error::runtime_error;
@@ -97,7 +98,7 @@ struct SceneDescription
 
 /// Parses and checks a scene file without reading its volume. Throws
 /// SceneError.
-SceneDescription ReadSceneFile(const std::string& path);
+VTKADAPTIVEVOLUMEIO_EXPORT SceneDescription ReadSceneFile(const std::string& path);
 
 /// Reads the volume as one-component point scalars, with the geometry
 /// overrides applied. Throws SceneError naming the path or key.
@@ -109,19 +110,21 @@ SceneDescription ReadSceneFile(const std::string& path);
 /// slices alone; zfp decodes the whole stream (a fixed-precision stream
 /// cannot be entered in the middle) but keeps only the piece's values.
 /// Other formats are read whole, then cut.
-vtkSmartPointer<vtkImageData> ReadVolume(
+VTKADAPTIVEVOLUMEIO_EXPORT vtkSmartPointer<vtkImageData> ReadVolume(
   const VolumeDescription& volume, const int* piece = nullptr);
 
 /// A vtkVolumeProperty with the transfer functions (linear interpolation,
 /// no shading).
-vtkSmartPointer<vtkVolumeProperty> MakeVolumeProperty(const TransferFunctionDescription& tf);
+VTKADAPTIVEVOLUMEIO_EXPORT vtkSmartPointer<vtkVolumeProperty> MakeVolumeProperty(
+  const TransferFunctionDescription& tf);
 
 /// Sets every camera key; the clipping range last, so that no automatic
 /// reset overrides it.
-void ApplyCamera(const CameraDescription& description, vtkCamera* camera);
+VTKADAPTIVEVOLUMEIO_EXPORT void ApplyCamera(
+  const CameraDescription& description, vtkCamera* camera);
 
 /// The names of the scalar types (uint8 ... float64) and their VTK type ids.
-int VTKTypeOf(const std::string& type);
+VTKADAPTIVEVOLUMEIO_EXPORT int VTKTypeOf(const std::string& type);
 
 } // namespace apvScenes
 
