@@ -48,12 +48,13 @@ endif()
 # the client-server wrapping and XML tools paraview_add_plugin runs. VTK (the
 # one bundled with ParaView): the modules our modules, apps and tests use.
 find_package(ParaView 5.11 REQUIRED COMPONENTS
-  RemotingCore RemotingClientServerStream WrapClientServer ProcessXML)
+  RemotingCore RemotingClientServerStream RemotingViews WrapClientServer ProcessXML)
 find_package(VTK 9.2 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem
   RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2
   InteractionStyle IOImage IOLegacy IOXML IOXMLParser TestingCore TestingRendering
-  ParallelCore ParallelMPI mpi RenderingParallel
+  ParallelCore ParallelMPI mpi RenderingParallel ImagingCore
+  Python WrappingPythonCore
   PATHS "${ParaView_DIR}/vtk" NO_DEFAULT_PATH)
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(OpenEXR REQUIRED)
@@ -82,6 +83,29 @@ paraview_plugin_build(
   LIBRARY_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
   LIBRARY_SUBDIRECTORY "paraview-plugins"
   PLUGINS ${apv_plugins})
+
+# Python: the VTK classes of the modules (not the ParaView representation,
+# which ParaView reaches through its client-server wrapping), for plain VTK
+# pipelines in pvpython and pvbatch:
+#   from adaptivevolume.vtkAdaptiveVolumeRendering import vtkAdaptivePreintegratedVolumeMapper
+# with <build>/lib/python3/dist-packages on PYTHONPATH (or the installed
+# site-packages). The dependencies are ParaView's own vtkmodules.
+vtk_module_wrap_python(
+  MODULES AdaptiveVolume::Rendering AdaptiveVolume::Filters AdaptiveVolume::IO
+  TARGET AdaptiveVolume::PythonModules
+  PYTHON_PACKAGE "adaptivevolume"
+  MODULE_DESTINATION "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages"
+  LIBRARY_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+  CMAKE_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/adaptivevolume"
+  INSTALL_HEADERS OFF
+  BUILD_STATIC OFF
+  WRAPPED_MODULES apv_python_wrapped_modules)
+set(APV_PYTHON_PATH "${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/python3/dist-packages")
+# The package's __init__: the wrapped modules are its submodules.
+file(WRITE "${APV_PYTHON_PATH}/adaptivevolume/__init__.py"
+  "\"\"\"The adaptive preintegrated volume renderer's VTK classes.\"\"\"\n")
+install(FILES "${APV_PYTHON_PATH}/adaptivevolume/__init__.py"
+  DESTINATION "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/adaptivevolume")
 
 add_subdirectory(Rendering/Apps)
 add_subdirectory(Testing/Render)

@@ -109,6 +109,9 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   vtkSmartPointer<vtkDistributedVolumeFrame> Frame;
   int RanksOnThisNode = 1;
   double WholeBounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
+  // SetWholeVolumeBounds: the caller's whole volume, used by GetBounds.
+  bool HasGivenBounds = false;
+  double GivenBounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
 
   // The last image.
   int Width = 0;
@@ -806,9 +809,35 @@ int vtkAdaptivePreintegratedVolumeMapper::FillInputPortInformation(int, vtkInfor
 }
 
 //------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::SetWholeVolumeBounds(const double bounds[6])
+{
+  Internals& impl = *this->Impl;
+  if (impl.HasGivenBounds && std::equal(bounds, bounds + 6, impl.GivenBounds))
+  {
+    return;
+  }
+  impl.HasGivenBounds = true;
+  std::copy(bounds, bounds + 6, impl.GivenBounds);
+  this->Modified();
+}
+
+void vtkAdaptivePreintegratedVolumeMapper::ClearWholeVolumeBounds()
+{
+  if (this->Impl->HasGivenBounds)
+  {
+    this->Impl->HasGivenBounds = false;
+    this->Modified();
+  }
+}
+
 double* vtkAdaptivePreintegratedVolumeMapper::GetBounds()
 {
   double* bounds = this->Impl->WholeBounds;
+  if (this->Impl->HasGivenBounds)
+  {
+    std::copy(this->Impl->GivenBounds, this->Impl->GivenBounds + 6, bounds);
+    return bounds;
+  }
   vtkDataObject* input = this->GetInputDataObject(0, 0);
   if (auto* composite = vtkCompositeDataSet::SafeDownCast(input))
   {

@@ -290,6 +290,16 @@ public:
   /// The whole volume's bounds: the union of the blocks of a composite
   /// input, the whole extent of an image piece.
   double* GetBounds() override;
+  ///@{
+  /// The whole volume's bounds when the caller knows them: GetBounds then
+  /// returns these instead of its input's. A ParaView representation
+  /// reduces them over the processes, so that every process, including one
+  /// that holds no block, reports the same volume; a renderer's culler would
+  /// otherwise skip the volume on that process, which the other processes
+  /// of the frame then wait for. Cleared (the default): the input decides.
+  void SetWholeVolumeBounds(const double bounds[6]);
+  void ClearWholeVolumeBounds();
+  ///@}
   void GetBounds(double bounds[6]) override { this->Superclass::GetBounds(bounds); }
 
   /// Renders the volume into the renderer's viewport.
