@@ -178,6 +178,9 @@ int vtkEntropyPartitioner::RequestData(
   {
     controller = nullptr;
   }
+  // Progress events (ParaView's progress bar): measuring is most of the
+  // work, then the assignment, then moving the patches.
+  this->UpdateProgress(0.0);
   auto start = std::chrono::steady_clock::now();
 
   // Every check below is agreed on by every process before it acts on it,
@@ -356,6 +359,7 @@ int vtkEntropyPartitioner::RequestData(
     return 0;
   }
   this->LastMeasureSeconds = SecondsSince(start);
+  this->UpdateProgress(0.6);
 
   start = std::chrono::steady_clock::now();
   std::vector<apv::PatchRecord> records = apv::AllGatherRecords(controller, measured);
@@ -363,6 +367,7 @@ int vtkEntropyPartitioner::RequestData(
   const std::vector<double> costs = apv::Costs(records, samples);
   const std::vector<int> owners = apv::AssignPatches(costs, size, ToCore(this->AssignmentMethod));
   this->LastAssignSeconds = SecondsSince(start);
+  this->UpdateProgress(0.7);
 
   // Hand the patches to their owners: in round s, process s sends, in
   // patch order, each patch it holds and does not own, and each other
@@ -438,6 +443,7 @@ int vtkEntropyPartitioner::RequestData(
   }
   apv::AttachMetadata(output, records, owners, costs, sortedIds, size, bins);
   this->LastMoveSeconds = SecondsSince(start);
+  this->UpdateProgress(1.0);
   return 1;
 }
 

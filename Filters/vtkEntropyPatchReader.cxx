@@ -242,7 +242,11 @@ int vtkEntropyPatchReader::RequestData(
     apv::AssignmentMethod::LongestProcessingTime };
   const std::vector<int> owners = apv::AssignPatches(costs, size, methods[this->AssignmentMethod]);
 
-  // Only now, this process's patches.
+  // Only now, this process's patches (progress: the metadata read and
+  // assigned is the first tenth, then patch by patch).
+  this->UpdateProgress(0.1);
+  const double ownedPatches = static_cast<double>(
+    std::max<std::ptrdiff_t>(1, std::count(owners.begin(), owners.end(), rank)));
   std::vector<int> mine;
   std::vector<vtkSmartPointer<vtkImageData>> patches;
   try
@@ -256,6 +260,7 @@ int vtkEntropyPatchReader::RequestData(
       const apv::PatchRecord& r = index.Patches[id];
       patches.push_back(ReadPatch((fs::path(Folder(indexPath)) / r.File).string(), r, index));
       mine.push_back(int(id));
+      this->UpdateProgress(0.1 + 0.9 * static_cast<double>(mine.size()) / ownedPatches);
     }
   }
   catch (const std::exception& e)

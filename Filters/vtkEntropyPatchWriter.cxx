@@ -146,6 +146,7 @@ int vtkEntropyPatchWriter::FillInputPortInformation(int, vtkInformation* info)
 void vtkEntropyPatchWriter::WriteData()
 {
   this->LastError.clear();
+  this->UpdateProgress(0.0);
   vtkMultiProcessController* controller = this->Controller;
   const int size = controller ? std::max(1, controller->GetNumberOfProcesses()) : 1;
   if (size == 1)
@@ -262,6 +263,8 @@ void vtkEntropyPatchWriter::WriteData()
       written.push_back(file);
       idsAndBytes.push_back(id);
       idsAndBytes.push_back(double(fs::file_size(file)));
+      // Progress: the patches are the work; the index is the last tenth.
+      this->UpdateProgress(0.9 * (p + 1) / std::max(1u, input->GetNumberOfPartitions()));
     }
   }
   catch (const std::exception& e)
@@ -429,6 +432,7 @@ void vtkEntropyPatchWriter::WriteData()
   {
     fail("vtkEntropyPatchWriter: " + problem);
   }
+  this->UpdateProgress(1.0);
 }
 
 void vtkEntropyPatchWriter::PrintSelf(ostream& os, vtkIndent indent)

@@ -201,7 +201,7 @@
         <Documentation>The patch index to write (NAME.patches.json).</Documentation>
       </StringVectorProperty>
       <Hints>
-        <WriterFactory extensions="patches.json" file_description="Entropy Patch Files"/>
+        <WriterFactory extensions="json" file_description="Entropy Patch Files (NAME.patches.json)"/>
       </Hints>
     </WriterProxy>
   </ProxyGroup>

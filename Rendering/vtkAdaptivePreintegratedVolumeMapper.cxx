@@ -204,6 +204,29 @@ vtkSMPTools::Config vtkAdaptivePreintegratedVolumeMapper::ThreadingConfig() cons
 }
 
 //------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::UpdateInput()
+{
+  vtkMultiProcessController* controller = this->Impl->Controller;
+  const int ranks = controller ? std::max(1, controller->GetNumberOfProcesses()) : 1;
+  int port = 0;
+  vtkAlgorithm* producer = this->GetInputAlgorithm(0, 0, port);
+  if (!producer)
+  {
+    return;
+  }
+  if (ranks > 1 && port == 0)
+  {
+    // This process's piece of the whole extent: VTK's extent split, read
+    // by streaming-aware sources without the rest.
+    producer->UpdatePiece(controller->GetLocalProcessId(), ranks, 0);
+  }
+  else
+  {
+    producer->Update(port);
+  }
+}
+
+//------------------------------------------------------------------------------
 void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 {
   if (!ren || !vol || !vol->GetProperty())
@@ -213,20 +236,7 @@ void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* v
   }
   vtkMultiProcessController* controller = this->Impl->Controller;
   const int ranks = controller ? std::max(1, controller->GetNumberOfProcesses()) : 1;
-  int port = 0;
-  if (vtkAlgorithm* producer = this->GetInputAlgorithm(0, 0, port))
-  {
-    if (ranks > 1 && port == 0)
-    {
-      // This process's piece of the whole extent: VTK's extent split, read
-      // by streaming-aware sources without the rest.
-      producer->UpdatePiece(controller->GetLocalProcessId(), ranks, 0);
-    }
-    else
-    {
-      producer->Update(port);
-    }
-  }
+  this->UpdateInput();
   if (ranks > 1 || vtkCompositeDataSet::SafeDownCast(this->GetInputDataObject(0, 0)))
   {
     // Every check of a distributed frame is collective: no early return here.
@@ -301,6 +311,9 @@ void vtkAdaptivePreintegratedVolumeMapper::TimedFrame(
   vtkNew<vtkTimerLog> timer;
   timer->StartTimer();
   this->LastTableBuildSeconds = 0.0;
+  // Progress events: 0 here, between batches of tiles of a large image
+  // (RenderImage), 1 when the image is done.
+  this->UpdateProgress(0.0);
   try
   {
     render();
@@ -308,8 +321,10 @@ void vtkAdaptivePreintegratedVolumeMapper::TimedFrame(
   catch (const std::exception& e)
   {
     vtkErrorMacro("Rendering failed: " << e.what());
+    this->UpdateProgress(1.0);
     return;
   }
+  this->UpdateProgress(1.0);
   timer->StopTimer();
   this->LastRenderSeconds = timer->GetElapsedTime();
   this->TimeToDraw = this->LastRenderSeconds;
@@ -619,39 +634,49 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
       impl.Patches.get(), &compositor, settings };
     vtkSMPThreadLocal<std::shared_ptr<apv::RayCaster<T>>> casters;
     vtkSMPThreadLocal<vtkIdType> samples(0);
-    vtkSMPTools::For(0, static_cast<vtkIdType>(tilesX) * tilesY, 1,
-      [&](vtkIdType first, vtkIdType last)
+    // Large images are cast in a few batches of tiles, with a progress
+    // event between batches (ParaView's progress bar); an image of up to a
+    // megapixel is one batch, so its threads never wait at a batch's end.
+    const vtkIdType tiles = static_cast<vtkIdType>(tilesX) * tilesY;
+    const vtkIdType covered = static_cast<vtkIdType>(x1 - x0) * (y1 - y0);
+    const vtkIdType batches = std::max<vtkIdType>(1, std::min<vtkIdType>(16, covered >> 20));
+    const auto castTiles = [&](vtkIdType first, vtkIdType last)
+    {
+      std::shared_ptr<apv::RayCaster<T>>& caster = casters.Local();
+      if (!caster)
       {
-        std::shared_ptr<apv::RayCaster<T>>& caster = casters.Local();
-        if (!caster)
+        caster = std::make_shared<apv::RayCaster<T>>(scene);
+      }
+      vtkIdType& count = samples.Local();
+      for (vtkIdType tile = first; tile < last; ++tile)
+      {
+        const int tx = x0 + static_cast<int>(tile % tilesX) * TileSize;
+        const int ty = y0 + static_cast<int>(tile / tilesX) * TileSize;
+        for (int y = ty; y < std::min(ty + TileSize, y1); ++y)
         {
-          caster = std::make_shared<apv::RayCaster<T>>(scene);
-        }
-        vtkIdType& count = samples.Local();
-        for (vtkIdType tile = first; tile < last; ++tile)
-        {
-          const int tx = x0 + static_cast<int>(tile % tilesX) * TileSize;
-          const int ty = y0 + static_cast<int>(tile / tilesX) * TileSize;
-          for (int y = ty; y < std::min(ty + TileSize, y1); ++y)
+          for (int x = tx; x < std::min(tx + TileSize, x1); ++x)
           {
-            for (int x = tx; x < std::min(tx + TileSize, x1); ++x)
+            apv::IndexRay ray;
+            double length;
+            if (!rays.Ray(x, y, ray, length))
             {
-              apv::IndexRay ray;
-              double length;
-              if (!rays.Ray(x, y, ray, length))
-              {
-                continue;
-              }
-              const apv::RayResult result = caster->Trace(ray, 0.0, length);
-              const std::size_t pixel = static_cast<std::size_t>(y) * width + x;
-              std::copy(result.RGBA.begin(), result.RGBA.end(), impl.RGBA.begin() + 4 * pixel);
-              impl.Depth[pixel] = static_cast<float>(result.FirstHitDepth);
-              impl.SampleCount[pixel] = result.Samples;
-              count += result.Samples;
+              continue;
             }
+            const apv::RayResult result = caster->Trace(ray, 0.0, length);
+            const std::size_t pixel = static_cast<std::size_t>(y) * width + x;
+            std::copy(result.RGBA.begin(), result.RGBA.end(), impl.RGBA.begin() + 4 * pixel);
+            impl.Depth[pixel] = static_cast<float>(result.FirstHitDepth);
+            impl.SampleCount[pixel] = result.Samples;
+            count += result.Samples;
           }
         }
-      });
+      }
+    };
+    for (vtkIdType batch = 0; batch < batches; ++batch)
+    {
+      vtkSMPTools::For(tiles * batch / batches, tiles * (batch + 1) / batches, 1, castTiles);
+      this->UpdateProgress(static_cast<double>(batch + 1) / static_cast<double>(batches + 1));
+    }
     for (vtkIdType c : samples)
     {
       this->LastNumberOfSamples += c;
@@ -838,6 +863,9 @@ double* vtkAdaptivePreintegratedVolumeMapper::GetBounds()
     std::copy(this->Impl->GivenBounds, this->Impl->GivenBounds + 6, bounds);
     return bounds;
   }
+  // As VTK's mappers do: a renderer that resets its camera before the
+  // first render sees the data's bounds, not an empty input's.
+  this->UpdateInput();
   vtkDataObject* input = this->GetInputDataObject(0, 0);
   if (auto* composite = vtkCompositeDataSet::SafeDownCast(input))
   {

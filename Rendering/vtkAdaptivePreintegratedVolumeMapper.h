@@ -374,6 +374,9 @@ private:
   void operator=(const vtkAdaptivePreintegratedVolumeMapper&) = delete;
 
   vtkSMPTools::Config ThreadingConfig() const;
+  // Brings the input up to date: this process's piece of the whole extent
+  // under several processes (UpdatePiece), the whole otherwise.
+  void UpdateInput();
 
   // The stages of one render; each throws std::exception on bad input.
   void UpdateTransferFunction(vtkVolumeProperty* property, const double range[2]);

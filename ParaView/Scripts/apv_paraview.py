@@ -87,10 +87,7 @@ def show_scene(scene_path, view=None):
         view = pvs.CreateView("RenderView")
     size = scene.get("image_size", [512, 512])
     view.ViewSize = [int(size[0]), int(size[1])]
-    view.OrientationAxesVisibility = 0
-    if hasattr(view, "UseColorPaletteForBackground"):
-        view.UseColorPaletteForBackground = 0
-    view.Background = scene.get("background", [0.0, 0.0, 0.0])
+    prepare_view(view, scene.get("background", [0.0, 0.0, 0.0]))
     display = pvs.Show(reader, view)
     display.SetRepresentationType(REPRESENTATION)
     pvs.ColorBy(display, ("POINTS", array))
@@ -99,6 +96,19 @@ def show_scene(scene_path, view=None):
     # paraview.simple resets the camera at the first Render: keep the scene's.
     pvs._DisableFirstRenderCameraReset()
     return reader, view, display
+
+
+def prepare_view(view, background):
+    """A view that shows the scene's image as it is: no orientation axes,
+    the scene's background, and no FXAA (on by default in ParaView 5.11's
+    parallel render views: it blurs the volume's edges, by up to 32/255 on
+    the engine scene)."""
+    view.OrientationAxesVisibility = 0
+    if hasattr(view, "UseColorPaletteForBackground"):
+        view.UseColorPaletteForBackground = 0
+    view.Background = background
+    if hasattr(view, "UseFXAA"):
+        view.UseFXAA = 0
 
 
 def apply_transfer_function(display, array, tf):

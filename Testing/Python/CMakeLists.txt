@@ -25,3 +25,92 @@ add_test(NAME ParaView.ReadsPatchFiles
     49104)
 set_tests_properties(ParaView.ReadsPatchFiles PROPERTIES LABELS paraview TIMEOUT 120
   FIXTURES_REQUIRED apv_patch_files)
+
+# ---------------------------------------------------------------------------
+# The plugin as ParaView users meet it: pvbatch scripts on 1 and 2
+# processes, a plain VTK pipeline through the Python wrapping, client-server
+# and the GUI. Images are compared with the command-line render of the same
+# scene and with stored baselines (RunAndCompare.py): RMSE at most 2/255, as
+# the issue asks, and no channel of any pixel off by more than 2/255. Measured
+# on the engine scene: RMSE 0.001 (1 process) and 0.016 (2 processes, IceT
+# compositing), largest difference 1/255. (With ParaView's default FXAA,
+# which the scripts turn off, 2 processes gave RMSE 0.54 and up to 32/255.)
+find_program(APV_PVPYTHON pvpython REQUIRED)
+find_program(APV_PVSERVER pvserver REQUIRED)
+find_program(APV_PARAVIEW paraview REQUIRED)
+set(mpirun "${APV_MPIEXEC}" --allow-run-as-root --oversubscribe)
+set(scripts "${PROJECT_SOURCE_DIR}/ParaView/Scripts")
+set(out "${CMAKE_CURRENT_BINARY_DIR}/Temporary")
+set(engine "${PROJECT_SOURCE_DIR}/Testing/Scenes/engine.json")
+set(baselines "${PROJECT_SOURCE_DIR}/Data/Baseline")
+set(compare "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/RunAndCompare.py"
+  --max-rmse 2 --max-difference 2)
+file(MAKE_DIRECTORY "${out}")
+# The scripts find the plugin through APV_PLUGIN (else the build tree).
+set(plugin_environment "APV_PLUGIN=${plugin}")
+
+# The command-line render every ParaView path is compared with.
+add_test(NAME ParaView.CommandLineReference
+  COMMAND "$<TARGET_FILE:apvRenderVolume>" --scene-file "${engine}" --output "${out}/engine-cli")
+set_tests_properties(ParaView.CommandLineReference PROPERTIES LABELS paraview TIMEOUT 120
+  FIXTURES_SETUP apv_pv_reference)
+
+foreach(np 1 2)
+  add_test(NAME ParaView.RenderScene.np${np}
+    COMMAND ${compare} --image "${out}/engine-np${np}.png"
+      --reference "${out}/engine-cli.png" --reference "${baselines}/ParaViewRenderSceneEngine.png"
+      --expect "processes: ${np}" --timeout 240 --
+      ${mpirun} -np ${np} "${APV_PVBATCH}" "${scripts}/render_scene.py" "${engine}"
+        --output "${out}/engine-np${np}")
+  set_tests_properties(ParaView.RenderScene.np${np} PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
+    FIXTURES_REQUIRED apv_pv_reference ENVIRONMENT "${plugin_environment}")
+endforeach()
+
+# Partition, write the patches, read them back (each process its own) and
+# render: the same image as the whole volume's.
+add_test(NAME ParaView.PartitionAndRender.np2
+  COMMAND ${compare} --image "${out}/partitioned-np2.png" --reference "${out}/engine-cli.png"
+    --expect "processes: 2" --expect "patches: 256" --timeout 240 --
+    ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/partition_and_render.py" "${engine}"
+      --patches "${out}/partitioned/engine.patches.json" --output "${out}/partitioned-np2")
+set_tests_properties(ParaView.PartitionAndRender.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
+  FIXTURES_REQUIRED apv_pv_reference ENVIRONMENT "${plugin_environment}")
+file(MAKE_DIRECTORY "${out}/partitioned")
+
+# The CTH time series, resampled: three steps on two processes; the third
+# against its baseline.
+add_test(NAME ParaView.TimeSeries.np2
+  COMMAND ${compare} --image "${out}/cth-np2_t2.png"
+    --reference "${baselines}/ParaViewTimeSeriesCTH_t2.png"
+    --expect "processes: 2" --expect "steps: 3" --timeout 240 --
+    ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/render_time_series.py"
+      --data "${PROJECT_SOURCE_DIR}/../shared/data/vtk-classic/spcth/spcth.0"
+      --steps 3 --dimensions 48 --size 256 256 --output "${out}/cth-np2")
+set_tests_properties(ParaView.TimeSeries.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
+  ENVIRONMENT "${plugin_environment}")
+
+# Plain VTK in pvpython (one process) and pvbatch --symmetric (two): the
+# wrapped classes, the distributed frame against one process, progress.
+add_test(NAME ParaView.PythonPipeline.np1
+  COMMAND "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestPythonPipeline.py"
+    "${APV_PYTHON_PATH}" 1)
+set_tests_properties(ParaView.PythonPipeline.np1 PROPERTIES LABELS paraview TIMEOUT 120)
+add_test(NAME ParaView.PythonPipeline.np2
+  COMMAND ${mpirun} -np 2 "${APV_PVBATCH}" --symmetric
+    "${CMAKE_CURRENT_SOURCE_DIR}/TestPythonPipeline.py" "${APV_PYTHON_PATH}" 2)
+set_tests_properties(ParaView.PythonPipeline.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 180)
+
+# pvserver on 2 processes, this client on loopback.
+add_test(NAME ParaView.ClientServer.np2
+  COMMAND "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestClientServer.py"
+    "${APV_MPIEXEC}" "${APV_PVSERVER}" "${engine}" "${out}/client-server.png"
+    "${out}/engine-cli.png")
+set_tests_properties(ParaView.ClientServer.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
+  FIXTURES_REQUIRED apv_pv_reference ENVIRONMENT "${plugin_environment}")
+
+# The GUI under the test's X server.
+add_test(NAME ParaView.GUI
+  COMMAND "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestGUI.py" "${APV_PARAVIEW}"
+    "${engine}" "${out}/gui.png" "${out}/engine-cli.png")
+set_tests_properties(ParaView.GUI PROPERTIES LABELS paraview TIMEOUT 300
+  FIXTURES_REQUIRED apv_pv_reference ENVIRONMENT "${plugin_environment}")
