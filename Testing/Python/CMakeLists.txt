@@ -114,3 +114,33 @@ add_test(NAME ParaView.GUI
     "${engine}" "${out}/gui.png" "${out}/engine-cli.png")
 set_tests_properties(ParaView.GUI PROPERTIES LABELS paraview TIMEOUT 300
   FIXTURES_REQUIRED apv_pv_reference ENVIRONMENT "${plugin_environment}")
+
+# The advanced options reach the mapper; LOD renders sample coarsely and
+# the still render after them restores the chosen sampling.
+add_test(NAME ParaView.RepresentationOptions
+  COMMAND "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestRepresentationOptions.py" "${engine}")
+set_tests_properties(ParaView.RepresentationOptions PROPERTIES LABELS paraview TIMEOUT 180
+  ENVIRONMENT "${plugin_environment}")
+
+# Bad scene files under pvbatch on 2 processes: an error that names the
+# problem, an exit code, and no hang (the timeout). The wrong-dims scene is
+# the engine's with 120 slices instead of 128 (written at configure time,
+# its data path adjusted). zfp codes blocks of 4 slices, so a count within
+# the same blocks (125 to 127) decodes the same stream and cannot be told
+# from the file; 120 needs fewer blocks than the file holds.
+file(READ "${engine}" engine_text)
+string(REPLACE "   128\n  ]" "   120\n  ]" bad_dims_text "${engine_text}")
+string(REPLACE "../../../shared/" "../../../../shared/" bad_dims_text "${bad_dims_text}")
+file(WRITE "${PROJECT_BINARY_DIR}/Testing/Scenes/engine-bad-dims.json" "${bad_dims_text}")
+add_test(NAME ParaView.RenderScene.MissingScene
+  COMMAND ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/render_scene.py"
+    "${out}/no-such-scene.json" --output "${out}/missing")
+set_tests_properties(ParaView.RenderScene.MissingScene PROPERTIES LABELS "paraview;mpi" TIMEOUT 120
+  ENVIRONMENT "${plugin_environment}"
+  PASS_REGULAR_EXPRESSION "cannot read the scene file '[^']*no-such-scene.json'")
+add_test(NAME ParaView.RenderScene.WrongDims
+  COMMAND ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/render_scene.py"
+    "${PROJECT_BINARY_DIR}/Testing/Scenes/engine-bad-dims.json" --output "${out}/bad-dims")
+set_tests_properties(ParaView.RenderScene.WrongDims PROPERTIES LABELS "paraview;mpi" TIMEOUT 120
+  ENVIRONMENT "${plugin_environment}"
+  PASS_REGULAR_EXPRESSION "engine_256x256x128_float8.zfp.*(dims|takes)")

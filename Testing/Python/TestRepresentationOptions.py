@@ -1,0 +1,124 @@
+"""The representation's options and its interaction mode, in pvpython:
+- every advanced property reaches the mapper (set, then read back from the
+  vtkAdaptivePreintegratedVolumeMapper behind the display);
+- an LOD render (the view's InteractiveRender, with the LOD threshold at 0
+  so that any data count as large) samples uniformly every
+  InteractiveSampleDistance voxels, and the still render after it restores
+  the chosen sampling and gives the same image as before the interaction;
+- with InteractiveSampling off, LOD renders keep the chosen sampling;
+- progress: the scene reader reports from 0 to 1.
+
+Usage: pvpython TestRepresentationOptions.py SCENE.json
+"""
+import os
+import sys
+
+here = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(here, "..", "..", "ParaView", "Scripts"))
+import apv_paraview  # noqa: E402
+
+apv_paraview.load_plugin()
+import paraview.simple as pvs  # noqa: E402
+from vtkmodules.util.numpy_support import vtk_to_numpy  # noqa: E402
+from vtkmodules.vtkCommonCore import vtkCommand  # noqa: E402
+from vtkmodules.vtkCommonDataModel import vtkImageData  # noqa: E402
+
+failures = []
+
+
+def check(condition, message):
+    if not condition:
+        failures.append(message)
+
+
+reader, view, display = apv_paraview.show_scene(sys.argv[1])
+view.ViewSize = [200, 200]
+pvs.Render(view)
+mapper = apv_paraview.adaptive_mapper(display)
+
+# Options, as ParaView's panel sets them.
+settings = {
+    "ToleranceError": ("GetToleranceError", 3e-4),
+    "ToleranceDepth": ("GetToleranceDepth", 3.0),
+    "ToleranceNumber": ("GetToleranceNumber", 5),
+    "ToleranceRange": ("GetToleranceRange", 0.03),
+    "TransferFunctionSize": ("GetTransferFunctionSize", 128),
+    "DepthSlices": ("GetDepthSlices", 32),
+    "VolumePatchSize": ("GetPatchSize", 16),
+    "EarlyTerminationOpacity": ("GetEarlyTerminationOpacity", 0.99),
+    "VolumeNumberOfThreads": ("GetNumberOfThreads", 2),
+}
+for name, (getter, value) in settings.items():
+    setattr(display, name, value)
+enumerations = {
+    "MergeCriterion": ("GetMergeCriterion", "Paper (depth, count, value range)", 0),
+    "QuantizationMode": ("GetQuantizationMode", "Paper", 0),
+    "PreintegrationMode": ("GetPreintegrationMode", "Paper", 0),
+    "CompositingMethod": ("GetCompositingMethod", "Post-classification", 1),
+    "DistributedCompositing": ("GetDistributedCompositing", "Ordered packages", 1),
+    "PackageMode": ("GetPackageMode", "Fragments", 1),
+}
+for name, (getter, text, value) in enumerations.items():
+    setattr(display, name, text)
+display.FractionalLookup = 0
+display.MergeTransparentIntervals = 0
+pvs.Render(view)
+for name, (getter, value) in settings.items():
+    got = getattr(mapper, getter)()
+    check(abs(got - value) < 1e-12, "%s: the mapper has %s, not %s" % (name, got, value))
+for name, (getter, text, value) in enumerations.items():
+    got = getattr(mapper, getter)()
+    check(got == value, "%s '%s': the mapper has %s, not %s" % (name, text, got, value))
+check(not mapper.GetFractionalLookup(), "FractionalLookup off did not reach the mapper")
+check(not mapper.GetMergeTransparentIntervals(),
+      "MergeTransparentIntervals off did not reach the mapper")
+
+# Back to the defaults, then the interaction.
+for name in list(settings) + list(enumerations) + ["FractionalLookup",
+                                                   "MergeTransparentIntervals"]:
+    display.GetProperty(name).SMProperty.ResetToDefault()
+display.UpdateVTKObjects()
+view.LODThreshold = 0.0
+
+
+def image():
+    result = vtkImageData()
+    check(mapper.GetResultImage(result), "no image rendered")
+    return vtk_to_numpy(result.GetPointData().GetArray("RGBA")).copy()
+
+
+pvs.Render(view)
+check(mapper.GetSamplingMethod() == 0, "the default sampling is not adaptive")
+still = image()
+still_samples = mapper.GetLastNumberOfSamples()
+view.InteractiveRender()
+spacing = 1.0  # the engine's voxels
+check(mapper.GetSamplingMethod() == 1 and abs(mapper.GetSampleDistance() - 2.0 * spacing) < 1e-12,
+      "an LOD render samples with method %d every %g, not uniformly every 2 voxels"
+      % (mapper.GetSamplingMethod(), mapper.GetSampleDistance()))
+interactive_samples = mapper.GetLastNumberOfSamples()
+check(interactive_samples < still_samples,
+      "the interactive render took %d samples, the still one %d"
+      % (interactive_samples, still_samples))
+pvs.Render(view)
+check(mapper.GetSamplingMethod() == 0 and mapper.GetSampleDistance() == 0.0,
+      "the still render after the interaction did not restore the chosen sampling")
+check(abs(image() - still).max() == 0.0, "the still render after an interaction differs")
+display.InteractiveSampling = 0
+view.InteractiveRender()
+check(mapper.GetSamplingMethod() == 0 and mapper.GetLastNumberOfSamples() == still_samples,
+      "with InteractiveSampling off an LOD render changed the sampling")
+
+# Progress of the scene reader.
+progress = []
+scene_reader = reader.GetClientSideObject()
+scene_reader.AddObserver(vtkCommand.ProgressEvent,
+                         lambda caller, event: progress.append(caller.GetProgress()))
+scene_reader.Modified()
+scene_reader.Update()
+check(progress[:1] == [0.0] and progress[-1:] == [1.0],
+      "the scene reader's progress went %s, not from 0 to 1" % progress)
+
+print("still samples %d, interactive samples %d" % (still_samples, interactive_samples))
+if failures:
+    raise SystemExit("\n".join(failures))
