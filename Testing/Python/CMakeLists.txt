@@ -4,13 +4,13 @@ find_program(APV_MPIEXEC NAMES mpiexec REQUIRED)
 set(plugin "$<TARGET_FILE:AdaptivePreintegratedVolume>")
 
 add_test(NAME ParaView.PluginLoads
-  COMMAND "${APV_PVBATCH}" "${CMAKE_CURRENT_SOURCE_DIR}/TestPluginLoads.py" "${plugin}")
+  COMMAND "${APV_PVBATCH}" "${CMAKE_CURRENT_SOURCE_DIR}/TestPluginLoads.py" "${plugin}" 1)
 set_tests_properties(ParaView.PluginLoads PROPERTIES LABELS paraview TIMEOUT 120)
 
 # Two ranks; the timeout turns a hang into a failure to investigate.
 add_test(NAME ParaView.PluginLoadsMPI
   COMMAND "${APV_MPIEXEC}" --allow-run-as-root --oversubscribe -np 2
-    "${APV_PVBATCH}" "${CMAKE_CURRENT_SOURCE_DIR}/TestPluginLoads.py" "${plugin}")
+    "${APV_PVBATCH}" "${CMAKE_CURRENT_SOURCE_DIR}/TestPluginLoads.py" "${plugin}" 2)
 set_tests_properties(ParaView.PluginLoadsMPI PROPERTIES LABELS "paraview;mpi" TIMEOUT 180)
 
 # The patch files of the distributed tests' round trip (written by

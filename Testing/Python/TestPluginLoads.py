@@ -1,6 +1,11 @@
 """Loads the plugin in pvbatch (also under mpiexec) and runs its source.
 
-Usage: pvbatch TestPluginLoads.py PLUGIN_LIBRARY
+Usage: pvbatch TestPluginLoads.py PLUGIN_LIBRARY PROCESSES
+
+Checks that pvbatch runs on PROCESSES processes (two independent serial
+pvbatch would report 1 each), that every process holds data of the
+source (ParaView's data information adds up the processes' points), and
+that the plugin's representation is offered for the source's image data.
 """
 import sys
 
@@ -8,6 +13,7 @@ from paraview.simple import LoadPlugin
 import paraview.simple as pvs
 
 plugin = sys.argv[1]
+expected_processes = int(sys.argv[2])
 LoadPlugin(plugin, remote=False, ns=globals())
 
 source = MarschnerLobbSignal(Dimensions=[9, 9, 9])  # noqa: F821 (defined by the plugin)
@@ -23,4 +29,15 @@ if not (0.0 <= value_range[0] < value_range[1] <= 1.0):
 from paraview import servermanager
 
 ranks = servermanager.vtkProcessModule.GetProcessModule().GetNumberOfLocalPartitions()
-print(f"plugin {plugin} loaded on {ranks} process(es); source range {value_range}")
+if ranks != expected_processes:
+    raise SystemExit(f"pvbatch runs on {ranks} process(es), expected {expected_processes}")
+# 9 x 9 x 9 points. Pieces of VTK's split share a point layer with their
+# neighbours, so K > 1 processes that all hold data hold more than 729.
+points = info.GetNumberOfPoints()
+if (points == 729) != (ranks == 1) or points < 729:
+    raise SystemExit(f"{points} points over {ranks} process(es): some process holds no data")
+display = pvs.Show(source)
+types = display.GetProperty("Representation").Available
+if "Adaptive Preintegrated Volume" not in types:
+    raise SystemExit(f"the representation is not offered for image data: {types}")
+print(f"plugin {plugin} loaded on {ranks} process(es); {points} points; source range {value_range}")
