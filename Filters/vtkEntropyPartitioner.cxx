@@ -178,9 +178,9 @@ int vtkEntropyPartitioner::RequestData(
   {
     controller = nullptr;
   }
-  // Progress events (ParaView's progress bar): measuring is most of the
-  // work, then the assignment, then moving the patches.
-  this->UpdateProgress(0.0);
+  // Progress events (ParaView's progress bar; the executive sends 0 and
+  // 1): measuring is most of the work, then the assignment, then moving
+  // the patches.
   auto start = std::chrono::steady_clock::now();
 
   // Every check below is agreed on by every process before it acts on it,
@@ -443,7 +443,6 @@ int vtkEntropyPartitioner::RequestData(
   }
   apv::AttachMetadata(output, records, owners, costs, sortedIds, size, bins);
   this->LastMoveSeconds = SecondsSince(start);
-  this->UpdateProgress(1.0);
   return 1;
 }
 

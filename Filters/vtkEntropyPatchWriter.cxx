@@ -146,7 +146,6 @@ int vtkEntropyPatchWriter::FillInputPortInformation(int, vtkInformation* info)
 void vtkEntropyPatchWriter::WriteData()
 {
   this->LastError.clear();
-  this->UpdateProgress(0.0);
   vtkMultiProcessController* controller = this->Controller;
   const int size = controller ? std::max(1, controller->GetNumberOfProcesses()) : 1;
   if (size == 1)
@@ -432,7 +431,6 @@ void vtkEntropyPatchWriter::WriteData()
   {
     fail("vtkEntropyPatchWriter: " + problem);
   }
-  this->UpdateProgress(1.0);
 }
 
 void vtkEntropyPatchWriter::PrintSelf(ostream& os, vtkIndent indent)

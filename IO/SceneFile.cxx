@@ -7,6 +7,7 @@
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
 #include "vtkDataSetReader.h"
+#include "vtkExtentTranslator.h"
 #include "vtkExtractVOI.h"
 #include "vtkImageReader2.h"
 #include "vtkMetaImageReader.h"
@@ -1051,6 +1052,26 @@ vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v, const int* 
     }
   }
   return image;
+}
+
+//------------------------------------------------------------------------------
+bool ZSlabPiece(const int whole[6], int piece, int pieces, int out[6])
+{
+  vtkNew<vtkExtentTranslator> split;
+  split->SetWholeExtent(const_cast<int*>(whole));
+  split->SetNumberOfPieces(pieces);
+  split->SetPiece(piece);
+  split->SetGhostLevel(0);
+  split->SetSplitModeToZSlab();
+  split->PieceToExtent();
+  int mine[6];
+  split->GetExtent(mine);
+  if (mine[0] > mine[1] || mine[2] > mine[3] || mine[4] >= mine[5])
+  {
+    return false;
+  }
+  std::copy(mine, mine + 6, out);
+  return true;
 }
 
 //------------------------------------------------------------------------------

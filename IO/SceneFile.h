@@ -113,6 +113,12 @@ VTKADAPTIVEVOLUMEIO_EXPORT SceneDescription ReadSceneFile(const std::string& pat
 VTKADAPTIVEVOLUMEIO_EXPORT vtkSmartPointer<vtkImageData> ReadVolume(
   const VolumeDescription& volume, const int* piece = nullptr);
 
+/// Piece `piece` of `pieces` of a whole point extent as z slabs of VTK's
+/// extent split (neighbours share a point layer), the split the command
+/// line and vtkVolumeSceneReader use. False (and `out` untouched) when the
+/// piece holds no cell (more pieces than slabs of cells).
+VTKADAPTIVEVOLUMEIO_EXPORT bool ZSlabPiece(const int whole[6], int piece, int pieces, int out[6]);
+
 /// A vtkVolumeProperty with the transfer functions (linear interpolation,
 /// no shading).
 VTKADAPTIVEVOLUMEIO_EXPORT vtkSmartPointer<vtkVolumeProperty> MakeVolumeProperty(

@@ -12,6 +12,7 @@
 #include "vtkPointData.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
 
+#include <algorithm>
 #include <array>
 #include <string>
 
@@ -97,8 +98,8 @@ int vtkVolumeSceneReader::RequestInformation(
       }
       else
       {
-        // The file's header (or the signal) decides: read it whole once.
-        this->UpdateProgress(0.0);
+        // The file's header (or the signal) decides: read it whole, kept
+        // until RequestData cuts the piece from it.
         impl.Whole = apvScenes::ReadVolume(v);
         impl.Whole->GetExtent(impl.WholeExtent);
         impl.Whole->GetOrigin(impl.Origin);
@@ -118,7 +119,11 @@ int vtkVolumeSceneReader::RequestInformation(
   outInfo->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), impl.WholeExtent, 6);
   outInfo->Set(vtkDataObject::ORIGIN(), impl.Origin, 3);
   outInfo->Set(vtkDataObject::SPACING(), impl.Spacing, 3);
-  outInfo->Set(vtkAlgorithm::CAN_PRODUCE_SUB_EXTENT(), 1);
+  // Pieces, not arbitrary sub-extents: the reader answers a piece request
+  // with the piece's z slab (ZSlabPiece), the split of the command line,
+  // so that raw files are read for the slab's slices alone and every path
+  // cuts the volume the same way.
+  outInfo->Set(CAN_HANDLE_PIECE_REQUEST(), 1);
   vtkDataObject::SetPointDataActiveScalarInfo(outInfo, impl.ScalarType, 1);
   return 1;
 }
@@ -135,15 +140,18 @@ int vtkVolumeSceneReader::RequestData(
     vtkErrorMacro("No scene read: RequestInformation failed or was not run");
     return 0;
   }
+  const int pieces =
+    std::max(1, outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES()));
+  const int pieceNumber = outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER());
   int piece[6];
-  outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), piece);
+  std::copy(impl.WholeExtent, impl.WholeExtent + 6, piece);
   output->Initialize();
-  if (piece[0] > piece[1] || piece[2] > piece[3] || piece[4] > piece[5])
+  if (pieces > 1 && !apvScenes::ZSlabPiece(impl.WholeExtent, pieceNumber, pieces, piece))
   {
-    // An empty request (more processes than slabs): an empty piece.
+    // More pieces than slabs of cells: this one holds none.
+    impl.Whole = nullptr;
     return 1;
   }
-  this->UpdateProgress(0.0);
   try
   {
     vtkSmartPointer<vtkImageData> image;
@@ -174,7 +182,9 @@ int vtkVolumeSceneReader::RequestData(
     output->Initialize();
     return 0;
   }
-  this->UpdateProgress(1.0);
+  // A volume read whole for its header is not kept beside the piece (each
+  // process would hold the whole volume); a later request reads again.
+  impl.Whole = nullptr;
   return 1;
 }
 

@@ -12,11 +12,12 @@
  * render a scene through ParaView's own pipeline and match the command
  * line.
  *
- * The reader is streaming-aware: it produces the update extent that the
- * pipeline asks for (under pvbatch, each process's piece). raw files are
- * read for the piece's slices only; zfp streams are decoded whole (a
- * fixed-precision stream cannot be entered in the middle) and the piece
- * kept; formats with a header are read whole once per process and cut.
+ * The reader answers piece requests (under pvbatch, each process's
+ * piece) with the piece's z slab of VTK's extent split, as the command
+ * line cuts the volume (apvScenes::ZSlabPiece): raw files are read for the
+ * slab's slices only; zfp streams are decoded whole (a fixed-precision
+ * stream cannot be entered in the middle) and the slab kept; formats with a
+ * header are read whole and cut, and the whole volume is not kept.
  *
  * A bad scene file or volume is an error naming the key or the path, and
  * the output is empty.

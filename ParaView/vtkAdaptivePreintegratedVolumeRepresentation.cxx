@@ -3,6 +3,7 @@
 #include "vtkAdaptiveLODVolume.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkCellData.h"
+#include "vtkCommand.h"
 #include "vtkCommunicator.h"
 #include "vtkCompositeDataSet.h"
 #include "vtkDataObjectTree.h"
@@ -97,6 +98,21 @@ vtkAdaptivePreintegratedVolumeRepresentation::vtkAdaptivePreintegratedVolumeRepr
   this->Actor->SetLODMapper(this->OutlineMapper.GetPointer());
   this->SamplingMethod = this->GetAdaptiveMapper()->GetSamplingMethod();
   this->SampleDistance = this->GetAdaptiveMapper()->GetSampleDistance();
+  // ParaView's progress bar follows the proxies' objects, not the mapper
+  // inside this one: its render progress is passed on as this
+  // representation's.
+  this->VolumeMapper->AddObserver(
+    vtkCommand::ProgressEvent, this, &vtkAdaptivePreintegratedVolumeRepresentation::OnProgress);
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeRepresentation::OnProgress(
+  vtkObject* caller, unsigned long, void*)
+{
+  if (auto* algorithm = vtkAlgorithm::SafeDownCast(caller))
+  {
+    this->UpdateProgress(algorithm->GetProgress());
+  }
 }
 
 //------------------------------------------------------------------------------
@@ -268,10 +284,13 @@ void vtkAdaptivePreintegratedVolumeRepresentation::ReduceOverProcesses()
   {
     controller->AllReduce(local.data(), global.data(), 7, vtkCommunicator::MIN_OP);
   }
-  if (global[0] <= -global[3] && global[1] <= -global[4] && global[2] <= -global[5])
+  this->HasWholeBounds =
+    global[0] <= -global[3] && global[1] <= -global[4] && global[2] <= -global[5];
+  if (this->HasWholeBounds)
   {
     const double bounds[6] = { global[0], -global[3], global[1], -global[4], global[2],
       -global[5] };
+    std::copy(bounds, bounds + 6, this->WholeBounds);
     mapper->SetWholeVolumeBounds(bounds);
   }
   else
@@ -289,13 +308,56 @@ int vtkAdaptivePreintegratedVolumeRepresentation::ProcessViewRequest(
   {
     return 0;
   }
-  if (request_type == vtkPVView::REQUEST_RENDER())
+  if (request_type == vtkPVView::REQUEST_UPDATE())
+  {
+    // The mapper composites the whole volume's image on process 0 itself,
+    // so for ParaView's ordered compositing process 0 holds all of it and
+    // the others nothing: the sort-last order of the other
+    // representations' pieces then never cuts through the volume's image
+    // (with the processes' own bounds, scattered patches overlap and make
+    // no valid partition). ParaView 5.11 builds its cuts from the
+    // representation's geometry bounds, hence those are set here; their
+    // union over the processes, which the camera reset uses, is the whole
+    // volume either way.
+    vtkMultiProcessController* controller = this->GetAdaptiveMapper()->GetController();
+    const int rank = controller ? controller->GetLocalProcessId() : 0;
+    double bounds[6];
+    vtkMath::UninitializeBounds(bounds);
+    if (rank == 0 && this->HasWholeBounds)
+    {
+      std::copy(this->WholeBounds, this->WholeBounds + 6, bounds);
+    }
+    vtkPVRenderView::SetGeometryBounds(inInfo, this, bounds);
+  }
+  else if (request_type == vtkPVView::REQUEST_RENDER())
   {
     const bool lod =
       inInfo->Has(vtkPVRenderView::USE_LOD()) && inInfo->Get(vtkPVRenderView::USE_LOD()) != 0;
     this->ApplySampling(lod);
   }
   return 1;
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeRepresentation::UpdateMapperParameters()
+{
+  this->Superclass::UpdateMapperParameters();
+  if (this->UseSeparateOpacityArray)
+  {
+    // The superclass selects "<name>_and_opacity", an array only its own
+    // RequestData appends; the mapper takes one component.
+    if (!this->WarnedSeparateOpacity)
+    {
+      vtkWarningMacro("A separate opacity array is not supported by the adaptive preintegrated "
+                      "volume: the colour array's opacity map is used");
+      this->WarnedSeparateOpacity = true;
+    }
+    vtkInformation* info = this->GetInputArrayInformation(0);
+    const char* name = info && info->Has(vtkDataObject::FIELD_NAME())
+      ? info->Get(vtkDataObject::FIELD_NAME())
+      : nullptr;
+    this->VolumeMapper->SelectScalarArray(name);
+  }
 }
 
 //------------------------------------------------------------------------------

@@ -18,7 +18,13 @@
  *   process 0): ParaView's redistribution is not used, and the volume's
  *   image reaches ParaView's compositing only from process 0.
  * - The whole volume's bounds, reduced over the processes in RequestData,
- *   are given to the mapper, so that every process renders every frame.
+ *   are given to the mapper, so that every process renders every frame;
+ *   for ParaView's ordered compositing of the other representations,
+ *   process 0 reports them all (it holds the volume's image) and the
+ *   others none.
+ * - The mapper's progress events are this representation's (ParaView's
+ *   progress bar). A separate opacity array is not supported (a warning;
+ *   the colour array's opacity map is used).
  * - The mapper's options, forwarded (ParaView's advanced properties).
  * - Interaction: in ParaView's LOD renders (while the view is rotated,
  *   when the data are larger than the view's LOD threshold) the mapper
@@ -89,6 +95,7 @@ protected:
 
   int FillInputPortInformation(int port, vtkInformation* info) override;
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  void UpdateMapperParameters() override;
 
 private:
   vtkAdaptivePreintegratedVolumeRepresentation(
@@ -107,8 +114,15 @@ private:
   bool InteractiveSampling = true;
   double InteractiveSampleDistance = 2.0;
   bool LastRenderWasInteractive = false;
+  // The mapper's progress events, passed on as this representation's.
+  void OnProgress(vtkObject* caller, unsigned long event, void* data);
+
   // The smallest voxel edge of the whole volume (data units).
   double SmallestSpacing = 1.0;
+  // The whole volume's bounds over every process (ReduceOverProcesses).
+  bool HasWholeBounds = false;
+  double WholeBounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
+  bool WarnedSeparateOpacity = false;
 };
 
 #endif

@@ -288,7 +288,12 @@ public:
   vtkDistributedVolumeFrame* GetDistributedFrame();
 
   /// The whole volume's bounds: the union of the blocks of a composite
-  /// input, the whole extent of an image piece.
+  /// input, the whole extent of an image piece (or SetWholeVolumeBounds').
+  /// As VTK's volume mappers do, it first brings the input up to date, so
+  /// a camera reset before the first render sees the data; with several
+  /// processes and an out-of-date input that update is collective (every
+  /// process must call GetBounds, or Update the pipeline, before its first
+  /// render), unless SetWholeVolumeBounds gave the bounds.
   double* GetBounds() override;
   ///@{
   /// The whole volume's bounds when the caller knows them: GetBounds then

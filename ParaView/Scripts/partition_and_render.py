@@ -56,11 +56,16 @@ def main():
     if not os.path.isdir(folder):
         raise SystemExit("cannot write '%s': the folder '%s' does not exist"
                          % (args.patches, folder))
+    # An index left by an earlier run stays in place if this write fails
+    # (the writer is atomic): a new write is recognised by its new time.
+    before = os.stat(args.patches).st_mtime_ns if os.path.isfile(args.patches) else None
     writer = servermanager.writers.EntropyPatchWriter(Input=partitioner,
                                                       FileName=os.path.abspath(args.patches))
     writer.UpdatePipeline()
-    if not os.path.isfile(args.patches):
-        raise SystemExit("the patches were not written (see the error above)")
+    after = os.stat(args.patches).st_mtime_ns if os.path.isfile(args.patches) else None
+    if after is None or after == before:
+        raise SystemExit("the patches were not written to '%s' (see the error above)"
+                         % args.patches)
     pvs.Delete(writer)
 
     patches = pvs.EntropyPatchReader(FileName=os.path.abspath(args.patches))

@@ -62,13 +62,12 @@ def main():
     low, high = image.PointData[args.array].GetRange()
     high = high if high > low else low + 1.0
     apv_paraview.apply_transfer_function(display, args.array, {
-        "scalar_opacity_unit_distance": (high - low) and 1.0,
+        "scalar_opacity_unit_distance": 1.0,
         "opacity_points": [[low, 0.0], [low + 0.3 * (high - low), 0.0], [high, 0.6]],
         "color_points": [[low, 0.1, 0.2, 0.9], [0.5 * (low + high), 0.9, 0.9, 0.9],
                          [high, 1.0, 0.4, 0.1]],
     })
     apv_paraview.apply_representation_options(display, args)
-    view.ResetCamera()
     view.CameraPosition = [-60.0, -90.0, 110.0]
     view.CameraFocalPoint = [25.0, 25.0, 25.0]
     view.CameraViewUp = [0.0, 0.0, 1.0]

@@ -6,7 +6,6 @@
 #include "vtkColorTransferFunction.h"
 #include "vtkDataArray.h"
 #include "vtkDataSetReader.h"
-#include "vtkExtentTranslator.h"
 #include "vtkExtractVOI.h"
 #include "vtkFixedPointVolumeRayCastMapper.h"
 #include "vtkGPUVolumeRayCastMapper.h"
@@ -223,16 +222,8 @@ Scene LoadSceneFile(const std::string& path, int piece, int pieces)
     whole = ReadVolume(v);
     whole->GetExtent(extent);
   }
-  vtkNew<vtkExtentTranslator> split;
-  split->SetWholeExtent(extent);
-  split->SetNumberOfPieces(pieces);
-  split->SetPiece(piece);
-  split->SetGhostLevel(0);
-  split->SetSplitModeToZSlab();
-  split->PieceToExtent();
   int mine[6];
-  split->GetExtent(mine);
-  if (mine[0] > mine[1] || mine[2] > mine[3] || mine[4] >= mine[5])
+  if (!ZSlabPiece(extent, piece, pieces, mine))
   {
     // More pieces than slabs of cells: this one holds none.
     scene.Image = vtkSmartPointer<vtkImageData>::New();

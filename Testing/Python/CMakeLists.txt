@@ -74,7 +74,8 @@ add_test(NAME ParaView.PartitionAndRender.np2
     ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/partition_and_render.py" "${engine}"
       --patches "${out}/partitioned/engine.patches.json" --output "${out}/partitioned-np2")
 set_tests_properties(ParaView.PartitionAndRender.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
-  FIXTURES_REQUIRED apv_pv_reference ENVIRONMENT "${plugin_environment}")
+  FIXTURES_REQUIRED apv_pv_reference FIXTURES_SETUP apv_pv_patches
+  ENVIRONMENT "${plugin_environment}")
 file(MAKE_DIRECTORY "${out}/partitioned")
 
 # The CTH time series, resampled: three steps on two processes; the third
@@ -93,11 +94,11 @@ set_tests_properties(ParaView.TimeSeries.np2 PROPERTIES LABELS "paraview;mpi" TI
 # wrapped classes, the distributed frame against one process, progress.
 add_test(NAME ParaView.PythonPipeline.np1
   COMMAND "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestPythonPipeline.py"
-    "${APV_PYTHON_PATH}" 1)
+    "${APV_PYTHON_PATH}" 1 "${engine}")
 set_tests_properties(ParaView.PythonPipeline.np1 PROPERTIES LABELS paraview TIMEOUT 120)
 add_test(NAME ParaView.PythonPipeline.np2
   COMMAND ${mpirun} -np 2 "${APV_PVBATCH}" --symmetric
-    "${CMAKE_CURRENT_SOURCE_DIR}/TestPythonPipeline.py" "${APV_PYTHON_PATH}" 2)
+    "${CMAKE_CURRENT_SOURCE_DIR}/TestPythonPipeline.py" "${APV_PYTHON_PATH}" 2 "${engine}")
 set_tests_properties(ParaView.PythonPipeline.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 180)
 
 # pvserver on 2 processes, this client on loopback.
@@ -118,7 +119,8 @@ set_tests_properties(ParaView.GUI PROPERTIES LABELS paraview TIMEOUT 300
 # The advanced options reach the mapper; LOD renders sample coarsely and
 # the still render after them restores the chosen sampling.
 add_test(NAME ParaView.RepresentationOptions
-  COMMAND "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestRepresentationOptions.py" "${engine}")
+  COMMAND "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestRepresentationOptions.py"
+    "${PROJECT_SOURCE_DIR}/Testing/Scenes/cranium.json" 0.95703125)
 set_tests_properties(ParaView.RepresentationOptions PROPERTIES LABELS paraview TIMEOUT 180
   ENVIRONMENT "${plugin_environment}")
 
@@ -132,15 +134,34 @@ file(READ "${engine}" engine_text)
 string(REPLACE "   128\n  ]" "   120\n  ]" bad_dims_text "${engine_text}")
 string(REPLACE "../../../shared/" "../../../../shared/" bad_dims_text "${bad_dims_text}")
 file(WRITE "${PROJECT_BINARY_DIR}/Testing/Scenes/engine-bad-dims.json" "${bad_dims_text}")
+set(expect_error "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/ExpectError.py")
 add_test(NAME ParaView.RenderScene.MissingScene
-  COMMAND ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/render_scene.py"
-    "${out}/no-such-scene.json" --output "${out}/missing")
+  COMMAND ${expect_error} "cannot read the scene file '[^']*no-such-scene.json'" 100 --
+    ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/render_scene.py"
+      "${out}/no-such-scene.json" --output "${out}/missing")
 set_tests_properties(ParaView.RenderScene.MissingScene PROPERTIES LABELS "paraview;mpi" TIMEOUT 120
-  ENVIRONMENT "${plugin_environment}"
-  PASS_REGULAR_EXPRESSION "cannot read the scene file '[^']*no-such-scene.json'")
+  ENVIRONMENT "${plugin_environment}")
+# The message is the plugin's reader's, on every process.
 add_test(NAME ParaView.RenderScene.WrongDims
-  COMMAND ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/render_scene.py"
-    "${PROJECT_BINARY_DIR}/Testing/Scenes/engine-bad-dims.json" --output "${out}/bad-dims")
+  COMMAND ${expect_error}
+    "pvbatch.1.*vtkVolumeSceneReader.*engine_256x256x128_float8.zfp.*do not match the file" 100 --
+    ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/render_scene.py"
+      "${PROJECT_BINARY_DIR}/Testing/Scenes/engine-bad-dims.json" --output "${out}/bad-dims")
 set_tests_properties(ParaView.RenderScene.WrongDims PROPERTIES LABELS "paraview;mpi" TIMEOUT 120
-  ENVIRONMENT "${plugin_environment}"
-  PASS_REGULAR_EXPRESSION "engine_256x256x128_float8.zfp.*(dims|takes)")
+  ENVIRONMENT "${plugin_environment}")
+
+# The partitioner's scattered patches beside an opaque box: on 2 processes
+# the same image as on 1 (measured RMSE 0.009/255, at most 1/255).
+set(with_geometry "${CMAKE_CURRENT_SOURCE_DIR}/RenderVolumeWithGeometry.py" "${engine}"
+  "${out}/partitioned/engine.patches.json")
+add_test(NAME ParaView.VolumeWithGeometry.np1
+  COMMAND "${APV_PVBATCH}" ${with_geometry} "${out}/with-geometry-np1.png")
+set_tests_properties(ParaView.VolumeWithGeometry.np1 PROPERTIES LABELS paraview TIMEOUT 180
+  FIXTURES_REQUIRED apv_pv_patches FIXTURES_SETUP apv_pv_with_geometry
+  ENVIRONMENT "${plugin_environment}")
+add_test(NAME ParaView.VolumeWithGeometry.np2
+  COMMAND ${compare} --image "${out}/with-geometry-np2.png"
+    --reference "${out}/with-geometry-np1.png" --expect "processes: 2" --timeout 240 --
+    ${mpirun} -np 2 "${APV_PVBATCH}" ${with_geometry} "${out}/with-geometry-np2.png")
+set_tests_properties(ParaView.VolumeWithGeometry.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
+  FIXTURES_REQUIRED apv_pv_with_geometry ENVIRONMENT "${plugin_environment}")

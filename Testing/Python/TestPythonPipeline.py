@@ -8,15 +8,17 @@ vtkRenderWindow. Under `mpiexec -n K pvbatch --symmetric` every process
 runs it: the partitioner balances the patches over the processes and the
 mapper renders them together. Checked on process 0:
 - the image matches a one-process render of the whole signal (a second
-  mapper with no controller, vtkImageData input) within the bounds of the
-  C++ distributed tests: rms 2e-4 and at most 1.1e-3 per channel. Patch
-  faces are sample points of a partitioned volume and not of the whole
-  one, so the two differ by the sampler's error at the faces (measured
-  here: max 1.14e-4 on 1 and on 2 processes);
+  mapper with no controller, vtkImageData input): patch faces are sample
+  points of a partitioned volume and not of the whole one, so the two
+  differ by the sampler's error at the faces; measured max 1.14e-4 and rms
+  7.9e-6 on 1, 2 and 3 processes, asserted at most 3.5e-4 and 2.5e-5;
 - the partitioner's metadata cover every patch, with owners in [0, K);
-- the partitioner and the mapper sent progress events from 0 to 1.
+- the partitioner reported its phases (a progress between 0 and 1) and the
+  mapper its frame (0, then 1);
+- vtkVolumeSceneReader gives each process its z slab of VTK's split, as the
+  command line cuts the volume.
 
-Usage: pvpython|pvbatch [--symmetric] TestPythonPipeline.py PYTHON_PATH PROCESSES
+Usage: pvpython|pvbatch [--symmetric] TestPythonPipeline.py PYTHON_PATH PROCESSES SCENE.json
 """
 import sys
 
@@ -25,6 +27,7 @@ expected_processes = int(sys.argv[2])
 
 from adaptivevolume.vtkAdaptiveVolumeFilters import (  # noqa: E402
     vtkEntropyPartitioner, vtkMarschnerLobbSource)
+from adaptivevolume.vtkAdaptiveVolumeIO import vtkVolumeSceneReader  # noqa: E402
 from adaptivevolume.vtkAdaptiveVolumeRendering import (  # noqa: E402
     vtkAdaptivePreintegratedVolumeMapper)
 from vtkmodules.vtkCommonCore import vtkCommand  # noqa: E402
@@ -96,8 +99,34 @@ mapper.SetNumberOfThreads(1)
 mapper_progress = watch(mapper)
 distributed = render(mapper)
 
+# Each process's piece of a scene's volume (the engine, 256 x 256 x 128):
+# a z slab, x and y whole.
+reader = vtkVolumeSceneReader()
+reader.SetFileName(sys.argv[3])
+reader.UpdatePiece(rank, processes, 0)
+piece = reader.GetOutput().GetExtent()
+slab = 127 // processes  # cells per slab, the last takes the rest
+first = rank * slab
+last = 127 if rank == processes - 1 else (rank + 1) * slab
+piece_error = None
+if tuple(piece) != (0, 255, 0, 255, first, last):
+    piece_error = "process %d read the extent %s, not the z slab %s" % (
+        rank, piece, (0, 255, 0, 255, first, last))
+if controller and processes > 1:
+    from vtkmodules.vtkCommonCore import vtkIntArray
+    mine = vtkIntArray()
+    mine.InsertNextValue(0 if piece_error is None else 1)
+    everyone = vtkIntArray()
+    controller.Gather(mine, everyone, 0)
+    bad_pieces = [i for i in range(everyone.GetNumberOfTuples()) if everyone.GetValue(i)]
+else:
+    bad_pieces = [] if piece_error is None else [0]
+
 if rank == 0:
     failures = []
+    if bad_pieces:
+        failures.append("processes %s did not read their z slab (process 0: %s)"
+                        % (bad_pieces, piece_error))
     fields = partitioner.GetOutput().GetFieldData()
     patches = fields.GetArray("PatchOwner")
     extents = fields.GetArray("PatchExtent")
@@ -114,9 +143,10 @@ if rank == 0:
                             % (len(owners), cells))
         if owners.min() < 0 or owners.max() >= processes:
             failures.append("patch owners outside [0, %d): %s" % (processes, sorted(set(owners))))
-    for name, values in (("partitioner", partitioner_progress), ("mapper", mapper_progress)):
-        if not values or values[0] != 0.0 or values[-1] != 1.0:
-            failures.append("the %s's progress events went %s, not from 0 to 1" % (name, values))
+    if not any(0.0 < p < 1.0 for p in partitioner_progress):
+        failures.append("the partitioner reported no phase: progress %s" % partitioner_progress)
+    if mapper_progress[:1] != [0.0] or mapper_progress[-1:] != [1.0]:
+        failures.append("the mapper's progress went %s, not from 0 to 1" % mapper_progress)
 
     # The same signal rendered by one process alone.
     whole = vtkMarschnerLobbSource()
@@ -136,9 +166,9 @@ if rank == 0:
         rms = float(((a - b) ** 2).mean()) ** 0.5
         if b[:, 3].max() < 0.1:
             failures.append("the serial image is nearly empty (largest alpha %g)" % b[:, 3].max())
-        if difference > 1.1e-3 or rms > 2e-4:
+        if difference > 3.5e-4 or rms > 2.5e-5:
             failures.append("distributed and serial images differ by up to %g (rms %g; bounds "
-                            "1.1e-3 and 2e-4)" % (difference, rms))
+                            "3.5e-4 and 2.5e-5)" % (difference, rms))
         print("processes %d, patches %d, largest difference %.3g, rms %.3g, samples %d"
               % (processes, patches.GetNumberOfTuples(), difference, rms,
                  mapper.GetLastNumberOfSamples()))

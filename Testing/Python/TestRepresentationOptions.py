@@ -6,9 +6,13 @@
   InteractiveSampleDistance voxels, and the still render after it restores
   the chosen sampling and gives the same image as before the interaction;
 - with InteractiveSampling off, LOD renders keep the chosen sampling;
-- progress: the scene reader reports from 0 to 1.
+- the representation passes the mapper's progress events on (ParaView's
+  progress bar follows the representation, not the mapper inside it).
 
-Usage: pvpython TestRepresentationOptions.py SCENE.json
+Usage: pvpython TestRepresentationOptions.py SCENE.json SMALLEST_SPACING
+(a scene with non-unit, anisotropic spacing, so that the interactive
+distance is seen to be in smallest voxel edges: the skull CT, 0.95703125 x
+0.95703125 x 1.5 mm.)
 """
 import os
 import sys
@@ -47,6 +51,7 @@ settings = {
     "VolumePatchSize": ("GetPatchSize", 16),
     "EarlyTerminationOpacity": ("GetEarlyTerminationOpacity", 0.99),
     "VolumeNumberOfThreads": ("GetNumberOfThreads", 2),
+    "SampleDistance": ("GetSampleDistance", 0.7),
 }
 for name, (getter, value) in settings.items():
     setattr(display, name, value)
@@ -57,6 +62,7 @@ enumerations = {
     "CompositingMethod": ("GetCompositingMethod", "Post-classification", 1),
     "DistributedCompositing": ("GetDistributedCompositing", "Ordered packages", 1),
     "PackageMode": ("GetPackageMode", "Fragments", 1),
+    "SamplingMethod": ("GetSamplingMethod", "Uniform", 1),
 }
 for name, (getter, text, value) in enumerations.items():
     setattr(display, name, text)
@@ -92,10 +98,10 @@ check(mapper.GetSamplingMethod() == 0, "the default sampling is not adaptive")
 still = image()
 still_samples = mapper.GetLastNumberOfSamples()
 view.InteractiveRender()
-spacing = 1.0  # the engine's voxels
-check(mapper.GetSamplingMethod() == 1 and abs(mapper.GetSampleDistance() - 2.0 * spacing) < 1e-12,
-      "an LOD render samples with method %d every %g, not uniformly every 2 voxels"
-      % (mapper.GetSamplingMethod(), mapper.GetSampleDistance()))
+spacing = float(sys.argv[2])
+check(mapper.GetSamplingMethod() == 1 and abs(mapper.GetSampleDistance() - 2.0 * spacing) < 1e-6,
+      "an LOD render samples with method %d every %g, not uniformly every 2 voxels of %g"
+      % (mapper.GetSamplingMethod(), mapper.GetSampleDistance(), spacing))
 interactive_samples = mapper.GetLastNumberOfSamples()
 check(interactive_samples < still_samples,
       "the interactive render took %d samples, the still one %d"
@@ -104,20 +110,26 @@ pvs.Render(view)
 check(mapper.GetSamplingMethod() == 0 and mapper.GetSampleDistance() == 0.0,
       "the still render after the interaction did not restore the chosen sampling")
 check(abs(image() - still).max() == 0.0, "the still render after an interaction differs")
+display.InteractiveSampleDistance = 3.0
+view.InteractiveRender()
+check(abs(mapper.GetSampleDistance() - 3.0 * spacing) < 1e-6,
+      "InteractiveSampleDistance 3: the LOD render samples every %g, not %g"
+      % (mapper.GetSampleDistance(), 3.0 * spacing))
 display.InteractiveSampling = 0
 view.InteractiveRender()
 check(mapper.GetSamplingMethod() == 0 and mapper.GetLastNumberOfSamples() == still_samples,
       "with InteractiveSampling off an LOD render changed the sampling")
 
-# Progress of the scene reader.
+# The mapper's progress, passed on by the representation: the events of a
+# render (the mapper's own 0 and 1; no pipeline executes then).
 progress = []
-scene_reader = reader.GetClientSideObject()
-scene_reader.AddObserver(vtkCommand.ProgressEvent,
-                         lambda caller, event: progress.append(caller.GetProgress()))
-scene_reader.Modified()
-scene_reader.Update()
+representation = display.GetClientSideObject().GetActiveRepresentation()
+representation.AddObserver(vtkCommand.ProgressEvent,
+                           lambda caller, event: progress.append(caller.GetProgress()))
+display.ScalarOpacityUnitDistance = 1.5  # a new table and a new frame
+pvs.Render(view)
 check(progress[:1] == [0.0] and progress[-1:] == [1.0],
-      "the scene reader's progress went %s, not from 0 to 1" % progress)
+      "the representation's progress during a render went %s, not from 0 to 1" % progress)
 
 print("still samples %d, interactive samples %d" % (still_samples, interactive_samples))
 if failures:
