@@ -109,6 +109,16 @@ add_test(NAME ParaView.ClientServer.np2
 set_tests_properties(ParaView.ClientServer.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
   FIXTURES_REQUIRED apv_pv_reference ENVIRONMENT "${plugin_environment}")
 
+# The GUI's own menus and toolbars, played by QtTesting: the plugin
+# auto-loaded from PV_PLUGIN_PATH, the source and the filter chosen from
+# the menus, the representation from the toolbar. Playback fails if an
+# entry is missing; any error the GUI logs fails the test.
+add_test(NAME ParaView.GUIMenus
+  COMMAND "${APV_PARAVIEW}" --dr "--test-script=${CMAKE_CURRENT_SOURCE_DIR}/GuiMenus.xml" --exit)
+set_tests_properties(ParaView.GUIMenus PROPERTIES LABELS paraview TIMEOUT 180
+  ENVIRONMENT "PV_PLUGIN_PATH=$<TARGET_FILE_DIR:AdaptivePreintegratedVolume>"
+  PASS_REGULAR_EXPRESSION "Success = +true" FAIL_REGULAR_EXPRESSION "ERR\\|")
+
 # The GUI under the test's X server.
 add_test(NAME ParaView.GUI
   COMMAND "${APV_PVPYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/TestGUI.py" "${APV_PARAVIEW}"

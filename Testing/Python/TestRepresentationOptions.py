@@ -6,8 +6,9 @@
   InteractiveSampleDistance voxels, and the still render after it restores
   the chosen sampling and gives the same image as before the interaction;
 - with InteractiveSampling off, LOD renders keep the chosen sampling;
-- the representation passes the mapper's progress events on (ParaView's
-  progress bar follows the representation, not the mapper inside it).
+- the representation passes the mapper's progress events on, and
+  ParaView's progress handler (which the GUI's progress bar follows) hears
+  them during a render.
 
 Usage: pvpython TestRepresentationOptions.py SCENE.json SMALLEST_SPACING
 (a scene with non-unit, anisotropic spacing, so that the interactive
@@ -16,6 +17,7 @@ distance is seen to be in smallest voxel edges: the skull CT, 0.95703125 x
 """
 import os
 import sys
+import time
 
 here = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(here, "..", "..", "ParaView", "Scripts"))
@@ -130,6 +132,23 @@ display.ScalarOpacityUnitDistance = 1.5  # a new table and a new frame
 pvs.Render(view)
 check(progress[:1] == [0.0] and progress[-1:] == [1.0],
       "the representation's progress during a render went %s, not from 0 to 1" % progress)
+
+# ParaView's progress handler, which the GUI's progress bar follows, hears
+# the representation during a render (it drops events closer than its
+# interval to the previous one, so the first of a render is the one sure
+# to arrive). Only the camera moves: no pipeline executes, so what is heard
+# is the mapper's frame.
+from paraview import servermanager  # noqa: E402
+
+handler = servermanager.ActiveConnection.Session.GetProgressHandler()
+heard = []
+handler.AddObserver(vtkCommand.ProgressEvent,
+                    lambda caller, event: heard.append(caller.GetLastProgressText()))
+time.sleep(1.5)  # past the handler's interval since the last event
+view.CameraPosition = [p + 10.0 for p in view.CameraPosition]
+pvs.Render(view)
+check("vtkAdaptivePreintegratedVolumeRepresentation" in heard,
+      "ParaView's progress handler heard %s during a render, not the representation" % heard)
 
 print("still samples %d, interactive samples %d" % (still_samples, interactive_samples))
 if failures:
