@@ -31,6 +31,18 @@ def outside_mpi():
             if not k.startswith(("OMPI_", "PMIX_", "OPAL_", "PRTE_", "PMI_"))}
 
 
+def stop(process, grace=20):
+    """Ends a process started with start_new_session=True, and its group:
+    SIGTERM, then SIGKILL after `grace` seconds."""
+    if process.poll() is None:
+        os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(timeout=grace)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+
+
 def load(path):
     if not os.path.isfile(path):
         raise SystemExit("no image '%s'" % path)

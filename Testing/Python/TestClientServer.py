@@ -8,7 +8,6 @@ command-line render of the same scene (RMSE at most 2/255).
 Usage: pvpython TestClientServer.py MPIEXEC PVSERVER SCENE OUTPUT.png REFERENCE.png
 """
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -55,16 +54,6 @@ def wait_until_ready(seconds):
     return False
 
 
-def stop_server():
-    if server.poll() is None:
-        os.killpg(server.pid, signal.SIGTERM)
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            os.killpg(server.pid, signal.SIGKILL)
-            server.wait()
-
-
 try:
     if not wait_until_ready(90):
         raise SystemExit("pvserver did not accept connections within 90 s:\n" + server_output())
@@ -82,7 +71,7 @@ try:
     apv_paraview.save_screenshot(output, view, view.ViewSize)
     pvs.Disconnect()
 finally:
-    stop_server()
+    RunAndCompare.stop(server)
     log.close()
     sys.stdout.write("".join(server_output().splitlines(True)[-20:]))
 

@@ -10,12 +10,14 @@ Usage: pvpython TestGUI.py PARAVIEW SCENE OUTPUT.png REFERENCE.png
 """
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
 
 here = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, here)
+import RunAndCompare  # noqa: E402
+
 paraview, scene, output, reference = sys.argv[1:5]
 report = output + ".json"
 for stale in (report, output):
@@ -37,13 +39,7 @@ gui = subprocess.Popen([paraview, "--dr", "--script=" + os.path.join(here, "GuiS
 deadline = time.monotonic() + 150
 while time.monotonic() < deadline and not os.path.exists(report) and gui.poll() is None:
     time.sleep(0.5)
-if gui.poll() is None:
-    os.killpg(gui.pid, signal.SIGTERM)
-    try:
-        gui.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        os.killpg(gui.pid, signal.SIGKILL)
-        gui.wait()
+RunAndCompare.stop(gui)
 log.close()
 if not os.path.exists(report):
     sys.stdout.write(open(output + ".log").read()[-4000:])
@@ -64,7 +60,4 @@ if result.get("representation") != "Adaptive Preintegrated Volume":
     failures.append("the volume is shown as '%s'" % result.get("representation"))
 if failures:
     raise SystemExit("\n".join(failures))
-sys.path.insert(0, here)
-import RunAndCompare  # noqa: E402
-
 RunAndCompare.compare(output, [reference], 2.0, 2.0)
