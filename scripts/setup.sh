@@ -15,7 +15,7 @@ set -euo pipefail
 # What the project itself uses.
 project_packages=(
   build-essential cmake ninja-build pkg-config git   # build tools (git: check-format.sh)
-  paraview paraview-dev python3-paraview   # ParaView 5.11 with its VTK 9.2; pvbatch for tests
+  paraview paraview-dev python3-paraview   # ParaView 5.11 with its VTK 9.2; the GUI, pvserver, pvpython and pvbatch for tests
   libopenmpi-dev openmpi-bin                # MPI for the distributed mapper; mpiexec for tests
   libopenexr-dev                            # OpenEXR image output (OpenEXR::OpenEXR)
   nlohmann-json3-dev libzfp-dev libarchive-dev  # scene files: JSON, zfp volumes, InVesalius projects
