@@ -550,11 +550,20 @@ FrameStatistics DistributedFrame::Render(
   // wait is the imbalance the figure is there to show).
   stats.SamplingSeconds = Seconds(start);
   agree("sampling");
+  auto report = [this](int phase)
+  {
+    if (this->Report)
+    {
+      this->Report(PhaseEnds[phase]);
+    }
+  };
+  report(0);
 
   start = std::chrono::steady_clock::now();
   const std::vector<std::vector<std::uint8_t>> incoming = comm.AllToAll(outgoing);
   outgoing.clear();
   stats.ExchangeSeconds = Seconds(start);
+  report(1);
 
   start = std::chrono::steady_clock::now();
   std::vector<std::uint8_t> tiles;
@@ -568,6 +577,7 @@ FrameStatistics DistributedFrame::Render(
   }
   agree("compositing");
   stats.CompositingSeconds = Seconds(start);
+  report(2);
 
   start = std::chrono::steady_clock::now();
   stats.GatherBytes = tiles.size();
@@ -577,6 +587,7 @@ FrameStatistics DistributedFrame::Render(
     this->Assemble(gathered, image);
   }
   stats.GatherSeconds = Seconds(start);
+  report(3);
   return stats;
 }
 

@@ -40,6 +40,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 namespace apv
@@ -147,6 +148,14 @@ public:
 
   const TileGrid& GetTiles() const { return this->Tiles; }
 
+  /// Told the fraction of the frame done on this rank, in [0, 1], by Render
+  /// after each phase, on the calling thread.
+  using Progress = std::function<void(double)>;
+  void SetProgress(Progress progress) { this->Report = std::move(progress); }
+  /// Where Render reports, after sampling, the exchange, compositing and
+  /// the gather: sampling is most of a frame's work.
+  static constexpr std::array<double, 4> PhaseEnds = { 0.7, 0.8, 0.95, 1.0 };
+
   /// Phase 1: samples the rays through `blocks`. Returns the messages for
   /// each of `ranks` processes (the owners of the pixels' tiles).
   template <typename T>
@@ -176,6 +185,7 @@ private:
   const Compositor* Composite;
   PackageMode Mode;
   ParallelFor Parallel;
+  Progress Report;
 };
 
 #define apv_DistributedFrame_EXTERN(T)                                                             \

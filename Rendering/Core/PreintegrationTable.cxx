@@ -7,8 +7,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
 #include <memory>
+#include <mutex>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -137,11 +141,11 @@ void PreintegrationTable::AlignedDelete::operator()(float* p) const
   ::operator delete[](p, std::align_val_t(64));
 }
 
-void PreintegrationTable::Build(
-  const TransferFunctionTable& tf, const PreintegrationSettings& settings, int numThreads)
+void PreintegrationTable::Build(const TransferFunctionTable& tf,
+  const PreintegrationSettings& settings, int numThreads, const Progress& progress)
 {
-  this->BuildPart(
-    tf, settings, numThreads, { 0, NumberOfSliceBlocks(settings.Quantizer.GetNumberOfSlices()) });
+  this->BuildPart(tf, settings, numThreads,
+    { 0, NumberOfSliceBlocks(settings.Quantizer.GetNumberOfSlices()) }, progress);
   this->Built = true;
 }
 
@@ -167,7 +171,8 @@ std::array<PreintegrationTable::Span, 2> PreintegrationTable::PartStorage(SliceB
 }
 
 void PreintegrationTable::BuildPart(const TransferFunctionTable& tf,
-  const PreintegrationSettings& settings, int numThreads, SliceBlocks part)
+  const PreintegrationSettings& settings, int numThreads, SliceBlocks part,
+  const Progress& progress)
 {
   if (tf.Size() < 2)
   {
@@ -264,13 +269,27 @@ void PreintegrationTable::BuildPart(const TransferFunctionTable& tf,
     scratch.emplace_back(::operator new[](scratchBytes, std::align_val_t(64)));
   }
   std::atomic<int> next{ firstItem };
-  auto work = [&job, &scratch, &next, buildItems](int t)
-  { buildItems(job, next, scratch[t].get()); };
+  // Without a progress report the calling thread is worker 0; with one it
+  // waits for the workers' finish signals and reports between them.
+  std::mutex finishMutex;
+  std::condition_variable finishSignal;
+  int finished = 0;
+  auto work = [&](int t)
+  {
+    buildItems(job, next, scratch[t].get());
+    if (progress)
+    {
+      const std::lock_guard<std::mutex> lock(finishMutex);
+      ++finished;
+      finishSignal.notify_one();
+    }
+  };
+  const int reporter = progress ? 1 : 0;
   std::vector<std::thread> threads;
-  threads.reserve(numThreads - 1);
+  threads.reserve(numThreads - 1 + reporter);
   try
   {
-    for (int t = 1; t < numThreads; ++t)
+    for (int t = 1 - reporter; t < numThreads; ++t)
     {
       threads.emplace_back(work, t);
     }
@@ -288,10 +307,47 @@ void PreintegrationTable::BuildPart(const TransferFunctionTable& tf,
     this->ChromaSize = 0;
     throw;
   }
-  work(0);
+  // A report that throws must not leave the workers unjoined: it is kept
+  // and rethrown once they are done.
+  std::exception_ptr reportFailure;
+  if (progress)
+  {
+    // `next` counts items handed out: done up to the items in flight.
+    const double items = std::max(1, job.Items - firstItem);
+    std::unique_lock<std::mutex> lock(finishMutex);
+    while (!finishSignal.wait_for(lock, std::chrono::duration<double>(ProgressIntervalSeconds),
+      [&] { return finished == numThreads; }))
+    {
+      lock.unlock();
+      if (!reportFailure)
+      {
+        try
+        {
+          progress(std::min(1.0, (next.load(std::memory_order_relaxed) - firstItem) / items));
+        }
+        catch (...)
+        {
+          reportFailure = std::current_exception();
+        }
+      }
+      lock.lock();
+    }
+  }
+  else
+  {
+    work(0);
+  }
   for (auto& th : threads)
   {
     th.join();
+  }
+  if (reportFailure)
+  {
+    std::rethrow_exception(reportFailure);
+  }
+  if (progress)
+  {
+    progress(1.0);
   }
 }
 

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -105,12 +106,21 @@ public:
   PreintegrationTable(PreintegrationTable&&) noexcept = default;
   PreintegrationTable& operator=(PreintegrationTable&&) noexcept = default;
 
+  /// Told the fraction of a build done, in [0, 1], always on the thread that
+  /// called Build: a host such as VTK may pass it on to its progress events,
+  /// which are not thread-safe.
+  using Progress = std::function<void(double)>;
+
   /// (Re)builds the table. numThreads <= 0 uses std::thread::hardware_concurrency().
   /// Throws std::invalid_argument for an empty transfer function or a
   /// normalisation length that is not finite and positive. Reuses the
-  /// storage when the size does not change.
-  void Build(
-    const TransferFunctionTable& tf, const PreintegrationSettings& settings, int numThreads = 0);
+  /// storage when the size does not change. With `progress`, the calling
+  /// thread only waits and reports, about every ProgressInterval, and 1 at
+  /// the end; the entries are the same bit for bit.
+  void Build(const TransferFunctionTable& tf, const PreintegrationSettings& settings,
+    int numThreads = 0, const Progress& progress = {});
+  /// How often a build with a Progress reports.
+  static constexpr double ProgressIntervalSeconds = 0.05;
 
   /// Blocks of chroma::Block consecutive slices [First, Last): the unit in
   /// which the build shares work, and in which processes share a table.
@@ -137,7 +147,7 @@ public:
    * SetBuilt.
    */
   void BuildPart(const TransferFunctionTable& tf, const PreintegrationSettings& settings,
-    int numThreads, SliceBlocks part);
+    int numThreads, SliceBlocks part, const Progress& progress = {});
   /// Where the part's floats are: the RGBA entries (none when not kept) and
   /// the chroma table (none in the paper depth mode).
   struct Span

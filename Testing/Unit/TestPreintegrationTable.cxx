@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -17,6 +18,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -876,4 +878,51 @@ TEST(PreintegrationTable, PartsBuiltApartAreTheWholeTable)
   PreintegrationTable table;
   EXPECT_THROW(table.BuildPart(tf, Settings(PreintegrationMode::Accurate, 1.0), 1, { 3, 99 }),
     std::invalid_argument);
+}
+
+// Progress is reported on the calling thread only (VTK's progress events are
+// not thread-safe), never goes back, ends at exactly 1, and leaves the table
+// as a build without it makes it, bit for bit. A build long enough for
+// several report intervals reports something in between.
+TEST(PreintegrationTable, ProgressIsReportedOnTheCallingThreadAndChangesNothing)
+{
+  const TransferFunctionTable tf = MakeTF(RandomTF(384, 59u, 1.0));
+  const PreintegrationSettings settings = Settings(PreintegrationMode::Accurate, 30.0);
+  PreintegrationTable quiet, reported;
+  quiet.SetStoreEntries(true);
+  reported.SetStoreEntries(true);
+  quiet.Build(tf, settings, 2);
+  std::vector<double> values;
+  bool otherThread = false;
+  const std::thread::id caller = std::this_thread::get_id();
+  const auto start = std::chrono::steady_clock::now();
+  reported.Build(tf, settings, 2,
+    [&](double done)
+    {
+      otherThread = otherThread || std::this_thread::get_id() != caller;
+      values.push_back(done);
+    });
+  const double seconds =
+    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_FALSE(otherThread);
+  ASSERT_FALSE(values.empty());
+  EXPECT_EQ(values.back(), 1.0);
+  EXPECT_TRUE(std::is_sorted(values.begin(), values.end()));
+  EXPECT_GE(values.front(), 0.0);
+  if (seconds > 4 * PreintegrationTable::ProgressIntervalSeconds)
+  {
+    EXPECT_GE(values.size(), 2u) << "a build of " << seconds << " s reported only its end";
+  }
+  const std::size_t size = std::size_t(quiet.GetNumberOfSlices()) * 384 * 384 * 4;
+  EXPECT_EQ(0, std::memcmp(quiet.GetSlice(0), reported.GetSlice(0), size * sizeof(float)));
+  EXPECT_EQ(0,
+    std::memcmp(quiet.GetChromaSlice(0), reported.GetChromaSlice(0),
+      apv::chroma::TableFloats(quiet.GetNumberOfSlices(), 384) * sizeof(float)));
+
+  // A report that throws ends the build with its exception once the
+  // workers are done (not std::terminate with threads still running).
+  PreintegrationTable failing;
+  EXPECT_THROW(failing.Build(tf, settings, 2,
+                 [](double) { throw std::runtime_error("progress observer failed"); }),
+    std::runtime_error);
 }
