@@ -26,6 +26,7 @@
 #include <algorithm>
 #include <array>
 #include <limits>
+#include <string>
 #include <vector>
 
 vtkStandardNewMacro(vtkAdaptivePreintegratedVolumeRepresentation);
@@ -111,7 +112,20 @@ void vtkAdaptivePreintegratedVolumeRepresentation::OnProgress(
 {
   if (auto* algorithm = vtkAlgorithm::SafeDownCast(caller))
   {
-    this->UpdateProgress(algorithm->GetProgress());
+    // With the stage the mapper names (the table build, the rays), which
+    // the progress bar shows; cleared at the end so that the
+    // representation's own pipeline passes are not labelled with it.
+    const double progress = algorithm->GetProgress();
+    const char* stage = algorithm->GetProgressText();
+    if (progress < 1.0 && stage)
+    {
+      this->SetProgressText((std::string("Adaptive Preintegrated Volume: ") + stage).c_str());
+    }
+    else
+    {
+      this->SetProgressText(nullptr);
+    }
+    this->UpdateProgress(progress);
   }
 }
 

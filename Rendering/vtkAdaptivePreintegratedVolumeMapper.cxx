@@ -120,6 +120,14 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   std::vector<float> Depth;
   std::vector<std::uint32_t> SampleCount;
   double DrawDepth = 1e-6; ///< depth in (0, 1] of the quad the image is drawn on
+
+  // Progress: a frame that rebuilds the table reports the build in
+  // [0, TableShare) and the rays in [TableShare, 1]; other frames report the
+  // rays in [0, 1]. The share is a fixed guess, as in most VTK filters: at
+  // the default sizes a table costs some 20 ms against frames of 0.1-2 s,
+  // but a TransferFunctionSize of 1024 or more makes it seconds.
+  static constexpr double TableShare = 0.2;
+  double RaysProgressStart = 0.0;
 };
 
 //------------------------------------------------------------------------------
@@ -311,8 +319,13 @@ void vtkAdaptivePreintegratedVolumeMapper::TimedFrame(
   vtkNew<vtkTimerLog> timer;
   timer->StartTimer();
   this->LastTableBuildSeconds = 0.0;
-  // Progress events: 0 here, between batches of tiles of a large image
-  // (RenderImage), 1 when the image is done.
+  // Progress events: 0 here, during a table build (UpdateTransferFunction),
+  // between batches of tiles of a large image (RenderImage) or after each
+  // phase of a distributed frame (RenderDistributed), 1 when the image is
+  // done. Each stage names itself in the progress text, which ParaView's
+  // progress bar shows.
+  this->Impl->RaysProgressStart = 0.0;
+  this->SetProgressText("casting rays");
   this->UpdateProgress(0.0);
   try
   {
@@ -322,13 +335,22 @@ void vtkAdaptivePreintegratedVolumeMapper::TimedFrame(
   {
     vtkErrorMacro("Rendering failed: " << e.what());
     this->UpdateProgress(1.0);
+    this->SetProgressText(nullptr);
     return;
   }
   this->UpdateProgress(1.0);
+  this->SetProgressText(nullptr);
   timer->StopTimer();
   this->LastRenderSeconds = timer->GetElapsedTime();
   this->TimeToDraw = this->LastRenderSeconds;
   this->DrawImage(ren, vol);
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::ReportRaysProgress(double done)
+{
+  const double start = this->Impl->RaysProgressStart;
+  this->UpdateProgress(start + (1.0 - start) * done);
 }
 
 //------------------------------------------------------------------------------
@@ -486,16 +508,21 @@ vtkAdaptivePreintegratedVolumeMapper::PrepareFrame(
     }
     vtkNew<vtkTimerLog> tableTimer;
     tableTimer->StartTimer();
+    this->SetProgressText("building the preintegration table");
+    const apv::PreintegrationTable::Progress progress = [this](double done)
+    { this->UpdateProgress(Internals::TableShare * done); };
     if (distributed)
     {
       impl.Frame->BuildTable(impl.Table, impl.TransferFunction, tableSettings,
-        this->ThreadingConfig().MaxNumberOfThreads);
+        this->ThreadingConfig().MaxNumberOfThreads, progress);
     }
     else
     {
       impl.Table.Build(
-        impl.TransferFunction, tableSettings, this->ThreadingConfig().MaxNumberOfThreads);
+        impl.TransferFunction, tableSettings, this->ThreadingConfig().MaxNumberOfThreads, progress);
     }
+    impl.RaysProgressStart = Internals::TableShare;
+    this->SetProgressText("casting rays");
     tableTimer->StopTimer();
     this->LastTableBuildSeconds = tableTimer->GetElapsedTime();
     ++this->NumberOfTableBuilds;
@@ -675,7 +702,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     for (vtkIdType batch = 0; batch < batches; ++batch)
     {
       vtkSMPTools::For(tiles * batch / batches, tiles * (batch + 1) / batches, 1, castTiles);
-      this->UpdateProgress(static_cast<double>(batch + 1) / static_cast<double>(batches + 1));
+      this->ReportRaysProgress(static_cast<double>(batch + 1) / static_cast<double>(batches + 1));
     }
     for (vtkIdType c : samples)
     {
@@ -784,13 +811,15 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
       vtkSMPTools::LocalScope(this->ThreadingConfig(),
         [&]()
         {
-          stats = impl.Frame->Render(camera, frame.Ray, compositor,
+          stats = impl.Frame->Render(
+            camera, frame.Ray, compositor,
             this->DistributedCompositingInUse == IMAGE_COMPOSITING
               ? vtkDistributedVolumeFrame::Path::Images
               : vtkDistributedVolumeFrame::Path::Packages,
             this->PackageMode == FRAGMENT_PACKAGES ? apv::PackageMode::Fragments
                                                    : apv::PackageMode::Samples,
-            TileSize, SMPFor, image, &footprint);
+            TileSize, SMPFor, image, [this](double done) { this->ReportRaysProgress(done); },
+            &footprint);
         });
       this->LastNumberOfSamples = static_cast<vtkIdType>(impl.Frame->GetLastSummary().Samples);
       impl.DrawDepth = footprint.AllInFront

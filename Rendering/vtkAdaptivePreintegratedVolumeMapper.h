@@ -390,6 +390,9 @@ private:
   FrameSettings PrepareFrame(const double indexToWorld[16], double diagonal, bool distributed);
   void RenderImage(vtkRenderer* ren, vtkVolume* vol, vtkImageData* input, vtkDataArray* scalars);
   void RenderDistributed(vtkRenderer* ren, vtkVolume* vol, vtkDataObject* input);
+  // Progress of the rays, `done` in [0, 1], in the part of the frame's
+  // progress that the table build left.
+  void ReportRaysProgress(double done);
   // Runs `render` timed; an exception is reported as an error and nothing
   // is drawn, otherwise the image is drawn.
   void TimedFrame(vtkRenderer* ren, vtkVolume* vol, const std::function<void()>& render);

@@ -546,13 +546,14 @@ void vtkDistributedVolumeFrame::UpdatePatches(int patchSize, const apv::Transfer
 
 //------------------------------------------------------------------------------
 void vtkDistributedVolumeFrame::BuildTable(apv::PreintegrationTable& table,
-  const apv::TransferFunctionTable& tf, const apv::PreintegrationSettings& settings, int numThreads)
+  const apv::TransferFunctionTable& tf, const apv::PreintegrationSettings& settings, int numThreads,
+  const apv::PreintegrationTable::Progress& progress)
 {
   Internals& impl = *this->Impl;
   const int size = impl.Size();
   if (size == 1)
   {
-    table.Build(tf, settings, numThreads);
+    table.Build(tf, settings, numThreads, progress);
     return;
   }
   const int rank = impl.Rank();
@@ -561,7 +562,8 @@ void vtkDistributedVolumeFrame::BuildTable(apv::PreintegrationTable& table,
   std::string failure;
   try
   {
-    table.BuildPart(tf, settings, numThreads, apv::PreintegrationTable::PartOf(rank, size, blocks));
+    table.BuildPart(
+      tf, settings, numThreads, apv::PreintegrationTable::PartOf(rank, size, blocks), progress);
   }
   catch (const std::exception& e)
   {
@@ -601,7 +603,7 @@ void vtkDistributedVolumeFrame::BuildTable(apv::PreintegrationTable& table,
 apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   const apv::RaySettings& settings, const apv::Compositor& compositor, Path path,
   apv::PackageMode mode, int tileSize, const apv::ParallelFor& parallel, apv::FrameImage& image,
-  apv::Footprint* footprintOut)
+  const apv::DistributedFrame::Progress& progress, apv::Footprint* footprintOut)
 {
   Internals& impl = *this->Impl;
   const int size = impl.Size();
@@ -640,8 +642,9 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   {
     *footprintOut = footprint;
   }
-  const apv::DistributedFrame frame(
+  apv::DistributedFrame frame(
     rays, footprint.Pixels, tileSize, settings, compositor, mode, parallel);
+  frame.SetProgress(progress);
 
   apv::MPIFrameCommunicator comm(impl.Controller && size > 1 ? impl.Controller.Get() : nullptr);
   apv::FrameStatistics stats;
@@ -692,6 +695,16 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
       throw std::runtime_error(
         failure.empty() ? "distributed render: sampling failed on another process" : failure);
     }
+    // The packages path's marks: sampling done, then the images' exchange
+    // (the compositer) and the gather.
+    const auto report = [&progress](int phase)
+    {
+      if (progress)
+      {
+        progress(apv::DistributedFrame::PhaseEnds[phase]);
+      }
+    };
+    report(0);
     start = std::chrono::steady_clock::now();
     // The footprint's pixels only: outside it every process is empty.
     const apv::PixelRect& r = footprint.Pixels;
@@ -728,6 +741,7 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     stats.ExchangeSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats.BytesSent = static_cast<std::uint64_t>(impl.Compositer->GetLastBytesSent());
+    report(2);
     if (impl.Rank() == 0)
     {
       image = std::move(local);

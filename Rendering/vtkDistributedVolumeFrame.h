@@ -98,8 +98,10 @@ public:
   /// is broadcast from its builder. Call it on every process with the same
   /// arguments (the table is rebuilt only when the transfer functions or
   /// the global range change, a decision every process makes alike).
+  /// `progress` hears this process's part of the build.
   void BuildTable(apv::PreintegrationTable& table, const apv::TransferFunctionTable& tf,
-    const apv::PreintegrationSettings& settings, int numThreads);
+    const apv::PreintegrationSettings& settings, int numThreads,
+    const apv::PreintegrationTable::Progress& progress = {});
 
   /// Collective. Renders the frame: the camera is the root's (broadcast,
   /// so that every process casts the same rays whatever its own camera
@@ -122,7 +124,8 @@ public:
   };
   apv::FrameStatistics Render(const Camera& camera, const apv::RaySettings& settings,
     const apv::Compositor& compositor, Path path, apv::PackageMode mode, int tileSize,
-    const apv::ParallelFor& parallel, apv::FrameImage& image, apv::Footprint* footprint = nullptr);
+    const apv::ParallelFor& parallel, apv::FrameImage& image,
+    const apv::DistributedFrame::Progress& progress = {}, apv::Footprint* footprint = nullptr);
 
   /// The range over processes of the last frame's sampling seconds (the
   /// paper's load-balance figure), and the sums of bytes; after Render, on

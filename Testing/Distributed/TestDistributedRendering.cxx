@@ -118,6 +118,8 @@ struct Render
   vtkNew<vtkAdaptivePreintegratedVolumeMapper> Mapper;
   vtkNew<vtkVolume> Volume;
   int Errors = 0;
+  // The mapper's progress values, one list per frame.
+  std::vector<std::vector<double>> Progress;
 
   // The transfer functions span [lo, hi] of the scalars.
   Render(const Options& o, vtkMultiProcessController* controller, double lo = 0.0, double hi = 1.0)
@@ -172,11 +174,52 @@ struct Render
         std::fprintf(stderr, "error: %s\n", message ? static_cast<const char*>(message) : "");
       });
     this->Mapper->AddObserver(vtkCommand::ErrorEvent, onError);
+    vtkNew<vtkCallbackCommand> onProgress;
+    onProgress->SetClientData(&this->Progress);
+    onProgress->SetCallback(
+      [](vtkObject* caller, unsigned long, void* lists, void*)
+      {
+        // vtkVolume::Update runs the mapper's own pipeline pass when the
+        // input changed, which VTK's executive reports as 0 and 1 with no
+        // progress text, before the frame: the frame names its stages.
+        auto* mapper = static_cast<vtkAlgorithm*>(caller);
+        if (mapper->GetProgressText())
+        {
+          static_cast<std::vector<std::vector<double>>*>(lists)->back().push_back(
+            mapper->GetProgress());
+        }
+      });
+    this->Mapper->AddObserver(vtkCommand::ProgressEvent, onProgress);
+  }
+
+  // Each frame's progress goes from 0 to 1, never back, through values in
+  // between (the phases of the distributed frame). Empty when it does.
+  std::string ProgressProblem() const
+  {
+    for (std::size_t f = 0; f < this->Progress.size(); ++f)
+    {
+      const std::vector<double>& p = this->Progress[f];
+      const std::string frame = "frame " + std::to_string(f) + ": ";
+      if (p.size() < 2 || p.front() != 0.0 || p.back() != 1.0)
+      {
+        return frame + "does not go from 0 to 1";
+      }
+      if (!std::is_sorted(p.begin(), p.end()))
+      {
+        return frame + "goes back";
+      }
+      if (std::none_of(p.begin(), p.end(), [](double v) { return v > 0.0 && v < 1.0; }))
+      {
+        return frame + "reports nothing between 0 and 1";
+      }
+    }
+    return {};
   }
 
   std::vector<float> Frame(int frame)
   {
     this->Renderer->GetActiveCamera()->Azimuth(frame == 0 ? 0.0 : 7.0);
+    this->Progress.emplace_back();
     this->Window->Render();
     vtkNew<vtkImageData> image;
     std::vector<float> rgba;
@@ -342,6 +385,10 @@ int main(int argc, char* argv[])
   else
   {
     check(distributed.Errors == 0, "no error");
+    const std::string progress = distributed.ProgressProblem();
+    check(progress.empty(),
+      "progress goes from 0 to 1 through the phases" +
+        (progress.empty() ? std::string() : ": " + progress));
     // Pieces are boxes: the automatic choice composites images there.
     const int inUse = distributed.Mapper->GetDistributedCompositingInUse();
     if (o.Compositing != "auto" || o.Input == "pieces")

@@ -147,8 +147,12 @@ handler.AddObserver(vtkCommand.ProgressEvent,
 time.sleep(1.5)  # past the handler's interval since the last event
 view.CameraPosition = [p + 10.0 for p in view.CameraPosition]
 pvs.Render(view)
-check("vtkAdaptivePreintegratedVolumeRepresentation" in heard,
-      "ParaView's progress handler heard %s during a render, not the representation" % heard)
+# The bar shows the stage the representation names: a camera move casts
+# rays and builds no table.
+check("Adaptive Preintegrated Volume: casting rays" in heard
+      and not any("table" in text for text in heard),
+      "ParaView's progress handler heard %s during a render, not the representation's "
+      "ray casting" % heard)
 
 print("still samples %d, interactive samples %d" % (still_samples, interactive_samples))
 if failures:

@@ -36,6 +36,7 @@ set(other_tests
   TestAdaptiveVolumeMapperDisplay
   TestAdaptiveVolumeMapperBadInput
   TestAdaptiveVolumeMapperTableRebuild
+  TestAdaptiveVolumeMapperProgress
   TestAdaptiveVolumeMapperHardCases
   TestAdaptiveVolumeMapperGeometry
   TestSceneFile)
