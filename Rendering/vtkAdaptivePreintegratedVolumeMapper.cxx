@@ -26,6 +26,7 @@
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
 #include "vtkPremultipliedImageDisplay.h"
+#include "vtkPropCollection.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPThreadLocal.h"
@@ -57,6 +58,31 @@ vtkStandardNewMacro(vtkAdaptivePreintegratedVolumeMapper);
 
 namespace
 {
+
+// Whether `ren` draws, besides `volume`, a visible prop with opaque
+// geometry (other volumes do not write depth): only then is the depth
+// buffer worth reading. A prop without bounds draws nothing (ParaView's
+// render view keeps visible actors of empty data).
+bool HasOpaqueGeometryBesides(vtkRenderer* ren, vtkVolume* volume)
+{
+  vtkPropCollection* props = ren->GetViewProps();
+  vtkCollectionSimpleIterator it;
+  props->InitTraversal(it);
+  while (vtkProp* prop = props->GetNextProp(it))
+  {
+    if (prop == volume || !prop->GetVisibility() || vtkVolume::SafeDownCast(prop) ||
+      !prop->HasOpaqueGeometry())
+    {
+      continue;
+    }
+    const double* bounds = prop->GetBounds();
+    if (bounds && vtkMath::AreBoundsInitialized(bounds))
+    {
+      return true;
+    }
+  }
+  return false;
+}
 // Pixels per side of the image tiles handed to threads: small enough to
 // balance rays of very different cost, large enough to amortise scheduling.
 constexpr int TileSize = 16;
@@ -152,6 +178,9 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , PackageMode(SAMPLE_PACKAGES)
   , DistributedCompositing(AUTOMATIC_COMPOSITING)
   , DistributedCompositingInUse(PACKAGE_COMPOSITING)
+  , IntermixIntersectingGeometry(1)
+  , LastIntermixedGeometry(false)
+  , WarnedDistributedGeometry(false)
   , LastNumberOfSamples(0)
   , LastNumberOfCellVisits(0)
   , LastNumberOfPatchVisits(0)
@@ -583,6 +612,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
   impl.SampleCount.assign(pixels, 0);
   impl.DrawDepth = 1e-6;
+  this->LastIntermixedGeometry = false;
   this->LastNumberOfSamples = 0;
   this->LastNumberOfCellVisits = 0;
   this->LastNumberOfPatchVisits = 0;
@@ -642,6 +672,25 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   {
     return;
   }
+  // The opaque geometry's depth over the footprint, where rays stop. The
+  // rays then do all the occluding, so the image is drawn in front of
+  // everything (over the geometry it lies in front of).
+  std::vector<float> geometryDepth;
+  if (this->IntermixIntersectingGeometry && HasOpaqueGeometryBesides(ren, vol))
+  {
+    geometryDepth.resize(static_cast<std::size_t>(x1 - x0) * (y1 - y0));
+    if (ren->GetRenderWindow()->GetZbufferData(tileOrigin[0] + x0, tileOrigin[1] + y0,
+          tileOrigin[0] + x1 - 1, tileOrigin[1] + y1 - 1, geometryDepth.data()) == VTK_OK)
+    {
+      this->LastIntermixedGeometry = true;
+      impl.DrawDepth = 1e-6;
+    }
+    else
+    {
+      vtkWarningMacro("could not read the depth buffer: the volume ignores the opaque geometry");
+      geometryDepth.clear();
+    }
+  }
 
   const apv::RaySettings& settings = frame.Ray;
   const apv::Compositor compositor = frame.Preintegrated
@@ -688,6 +737,16 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
             if (!rays.Ray(x, y, ray, length))
             {
               continue;
+            }
+            if (!geometryDepth.empty())
+            {
+              const float depth =
+                geometryDepth[static_cast<std::size_t>(y - y0) * (x1 - x0) + (x - x0)];
+              double distance;
+              if (depth < 1.0f && rays.DistanceToDepth(x, y, 2.0 * depth - 1.0, distance))
+              {
+                length = std::min(length, distance);
+              }
             }
             const apv::RayResult result = caster->Trace(ray, 0.0, length);
             const std::size_t pixel = static_cast<std::size_t>(y) * width + x;
@@ -762,7 +821,16 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
         ? (whole.EveryProcessIsOneBox ? IMAGE_COMPOSITING : PACKAGE_COMPOSITING)
         : this->DistributedCompositing;
       vtkVolumeProperty* property = vol->GetProperty();
-      if (property->GetShade(0) && impl.Controller && impl.Controller->GetLocalProcessId() == 0)
+      const bool root = !impl.Controller || impl.Controller->GetLocalProcessId() == 0;
+      if (root && this->IntermixIntersectingGeometry && !this->WarnedDistributedGeometry &&
+        HasOpaqueGeometryBesides(ren, vol))
+      {
+        this->WarnedDistributedGeometry = true;
+        vtkWarningMacro("A distributed frame does not stop its rays at opaque geometry yet: the "
+                        "volume is drawn at one depth, in front of geometry inside it");
+      }
+      this->LastIntermixedGeometry = false;
+      if (property->GetShade(0) && root)
       {
         vtkWarningMacro(
           "Shading is not supported yet; rendering without it (no gradients computed)");

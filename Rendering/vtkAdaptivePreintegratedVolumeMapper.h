@@ -284,6 +284,22 @@ public:
   vtkGetMacro(DistributedCompositingInUse, int);
   ///@}
 
+  ///@{
+  /// Opaque geometry in the same renderer (an outline, a slice, an
+  /// isosurface) stops each ray at the depth buffer, pixel by pixel, as
+  /// vtkFixedPointVolumeRayCastMapper's IntermixIntersectingGeometry does:
+  /// the volume in front of a surface is drawn over it, the volume behind
+  /// it is not drawn. On by default. The depth buffer is read only when the
+  /// renderer holds a visible prop with opaque geometry other than volumes,
+  /// so a volume alone costs nothing; GetLastIntermixedGeometry says
+  /// whether the last render read it. Single-process frames only for now: a
+  /// distributed frame does not see the geometry (it warns once).
+  vtkSetMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  vtkGetMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  vtkBooleanMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  vtkGetMacro(LastIntermixedGeometry, bool);
+  ///@}
+
   /// The distributed frame of the last render (its load-balance summary).
   vtkDistributedVolumeFrame* GetDistributedFrame();
 
@@ -363,6 +379,9 @@ protected:
   int PackageMode;
   int DistributedCompositing;
   int DistributedCompositingInUse;
+  vtkTypeBool IntermixIntersectingGeometry;
+  bool LastIntermixedGeometry;
+  bool WarnedDistributedGeometry;
 
   int FillInputPortInformation(int port, vtkInformation* info) override;
 

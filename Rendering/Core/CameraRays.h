@@ -118,6 +118,26 @@ public:
     return true;
   }
 
+  /// The world distance along pixel (x, y)'s ray (as Ray gives it) from
+  /// its origin on the near plane to NDC depth `ndcZ` in [-1, 1]: where an
+  /// opaque surface that the depth buffer holds stops the ray. False when
+  /// the point has no such distance (behind the eye, degenerate).
+  bool DistanceToDepth(int x, int y, double ndcZ, double& distance) const
+  {
+    const double ndcX = 2.0 * (x + 0.5) / this->Width - 1.0;
+    const double ndcY = 2.0 * (y + 0.5) / this->Height - 1.0;
+    std::array<double, 3> nearWorld, atWorld;
+    if (!ProjectPoint(this->ToWorld, ndcX, ndcY, -1.0, nearWorld) ||
+      !ProjectPoint(this->ToWorld, ndcX, ndcY, ndcZ, atWorld))
+    {
+      return false;
+    }
+    distance = std::sqrt((atWorld[0] - nearWorld[0]) * (atWorld[0] - nearWorld[0]) +
+      (atWorld[1] - nearWorld[1]) * (atWorld[1] - nearWorld[1]) +
+      (atWorld[2] - nearWorld[2]) * (atWorld[2] - nearWorld[2]));
+    return std::isfinite(distance);
+  }
+
   /// The footprint of the index-space box [lo, hi].
   Footprint Cover(const std::array<double, 3>& lo, const std::array<double, 3>& hi) const
   {

@@ -134,6 +134,13 @@ add_test(NAME ParaView.RepresentationOptions
 set_tests_properties(ParaView.RepresentationOptions PROPERTIES LABELS paraview TIMEOUT 180
   ENVIRONMENT "${plugin_environment}")
 
+# Opaque geometry through a single-process volume: the rays stop at
+# ParaView's depth buffer.
+add_test(NAME ParaView.IntermixedGeometry
+  COMMAND "${APV_PVBATCH}" "${CMAKE_CURRENT_SOURCE_DIR}/TestIntermixedGeometry.py" "${engine}")
+set_tests_properties(ParaView.IntermixedGeometry PROPERTIES LABELS paraview TIMEOUT 180
+  ENVIRONMENT "${plugin_environment}")
+
 # Bad scene files under pvbatch on 2 processes: an error that names the
 # problem, an exit code, and no hang (the timeout). The wrong-dims scene is
 # the engine's with 120 slices instead of 128 (written at configure time,

@@ -37,6 +37,7 @@ set(other_tests
   TestAdaptiveVolumeMapperBadInput
   TestAdaptiveVolumeMapperTableRebuild
   TestAdaptiveVolumeMapperProgress
+  TestAdaptiveVolumeMapperIntermixedGeometry
   TestAdaptiveVolumeMapperHardCases
   TestAdaptiveVolumeMapperGeometry
   TestSceneFile)
@@ -49,7 +50,8 @@ create_test_sourcelist(driver apvRenderTests.cxx ${sources})
 add_executable(apvRenderTests ${driver})
 target_link_libraries(apvRenderTests PRIVATE apvScenes AdaptiveVolume::Rendering AdaptiveVolume::Filters
   VTK::TestingRendering VTK::TestingCore VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2
-  VTK::IOImage VTK::IOLegacy VTK::IOXML VTK::InteractionStyle OpenEXR::OpenEXR zfp::zfp apv_warnings)
+  VTK::IOImage VTK::IOLegacy VTK::IOXML VTK::InteractionStyle VTK::FiltersSources OpenEXR::OpenEXR
+  zfp::zfp apv_warnings)
 vtk_module_autoinit(TARGETS apvRenderTests MODULES
   VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
 

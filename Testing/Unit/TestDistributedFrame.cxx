@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -188,7 +189,7 @@ apv::Matrix4 Invert(apv::Matrix4 a)
 
 // A perspective view of the box [0, extent] from an oblique direction
 // (world = index space): rays cross every kind of block face.
-apv::CameraRays Oblique(const std::array<int, 3>& extent, int width, int height)
+apv::Matrix4 ObliqueIndexToNDC(const std::array<int, 3>& extent, int width, int height)
 {
   const std::array<double, 3> centre = { 0.5 * extent[0], 0.5 * extent[1], 0.5 * extent[2] };
   const std::array<double, 3> eye = { centre[0] + 50.0, centre[1] + 35.0, centre[2] + 60.0 };
@@ -219,7 +220,12 @@ apv::CameraRays Oblique(const std::array<int, 3>& extent, int width, int height)
   const apv::Matrix4 projection = { 1.0 / (aspect * t), 0.0, 0.0, 0.0, 0.0, 1.0 / t, 0.0, 0.0, 0.0,
     0.0, -(farPlane + nearPlane) / (farPlane - nearPlane),
     -2.0 * farPlane * nearPlane / (farPlane - nearPlane), 0.0, 0.0, -1.0, 0.0 };
-  const apv::Matrix4 indexToNDC = Multiply(projection, view);
+  return Multiply(projection, view);
+}
+
+apv::CameraRays Oblique(const std::array<int, 3>& extent, int width, int height)
+{
+  const apv::Matrix4 indexToNDC = ObliqueIndexToNDC(extent, width, height);
   const apv::Matrix4 ndcToIndex = Invert(indexToNDC);
   return apv::CameraRays(ndcToIndex, ndcToIndex, indexToNDC, width, height);
 }
@@ -581,4 +587,39 @@ TEST(ImageCompositing, CompositesInDepthOrderWhateverTheOrderGiven)
   apv::CompositeInDepthOrder({ { none, &inf }, { none, &inf } }, 1, out, &depth);
   EXPECT_EQ(out[3], 0.0f);
   EXPECT_EQ(depth, inf);
+}
+
+// The depth buffer stops a ray where an opaque surface is: the distance to
+// an NDC depth along a pixel's ray is 0 on the near plane, the ray's length
+// on the far plane, and in between the distance whose world point projects
+// back to that depth (a perspective view, whose depth is not linear).
+TEST(CameraRays, DistanceToDepthInvertsTheProjection)
+{
+  const std::array<int, 3> extent = { 32, 24, 20 };
+  const apv::CameraRays rays = Oblique(extent, 40, 30);
+  const apv::Matrix4 indexToNDC = ObliqueIndexToNDC(extent, 40, 30);
+  for (const std::array<int, 2>& pixel :
+    { std::array<int, 2>{ 0, 0 }, std::array<int, 2>{ 20, 15 }, std::array<int, 2>{ 39, 7 } })
+  {
+    apv::IndexRay ray;
+    double length = 0.0;
+    ASSERT_TRUE(rays.Ray(pixel[0], pixel[1], ray, length));
+    double distance = -1.0;
+    ASSERT_TRUE(rays.DistanceToDepth(pixel[0], pixel[1], -1.0, distance));
+    EXPECT_NEAR(distance, 0.0, 1e-9 * length);
+    ASSERT_TRUE(rays.DistanceToDepth(pixel[0], pixel[1], 1.0, distance));
+    EXPECT_NEAR(distance, length, 1e-9 * length);
+    for (double t : { 0.1, 0.5, 0.9 })
+    {
+      // World = index space in this view: the point t of the way along.
+      std::array<double, 3> at, ndc;
+      for (int a = 0; a < 3; ++a)
+      {
+        at[a] = ray.origin[a] + t * length * ray.direction[a];
+      }
+      ASSERT_TRUE(apv::ProjectPoint(indexToNDC, at[0], at[1], at[2], ndc));
+      ASSERT_TRUE(rays.DistanceToDepth(pixel[0], pixel[1], ndc[2], distance));
+      EXPECT_NEAR(distance, t * length, 1e-9 * length) << "pixel " << pixel[0] << "," << pixel[1];
+    }
+  }
 }
