@@ -71,6 +71,10 @@ set_tests_properties(MPI.BenchmarkSmoke PROPERTIES
 get_property(mpi_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${mpi_tests} PROPERTIES LABELS mpi TIMEOUT 120)
 set_tests_properties(MPI.NoHang PROPERTIES TIMEOUT 900)
+# Nine mpiexec runs in turn, each under its own timeout that names the step
+# that hangs: the test's own limit must not cut them short. Under two busy
+# loops on both cores it took 52-112 s, and once over the 120 s it had.
+set_tests_properties(MPI.CommandLine PROPERTIES TIMEOUT 900)
 set_tests_properties(MPI.NoHangUnderLoad PROPERTIES LABELS "mpi;slow" TIMEOUT 3600)
 
 # vtkEntropyPartitioner: patches measured where they are held, assigned,

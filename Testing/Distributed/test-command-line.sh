@@ -8,6 +8,10 @@ set -u
 mpiexec=$1 renderer=$2 compare=$3 scenes=$4 temp=$5/command-line
 rm -rf "$temp" && mkdir -p "$temp"
 fail=0
+# Each step's seconds, so that a slow run under load is told from a hang
+# (each mpiexec has its own timeout, which names the step that hung).
+last=$SECONDS
+took() { echo "$1 took $((SECONDS - last)) s"; last=$SECONDS; }
 common=(--scene-file "$scenes/engine.json" --size 96x80)
 if ! "$renderer" "${common[@]}" --output "$temp/one" > "$temp/one.log" 2>&1; then
   echo "FAILED: the single-process render"; cat "$temp/one.log"; exit 1
@@ -33,6 +37,7 @@ for run in "2 packages samples" "3 packages fragments" "3 images samples"; do
   else
     echo "$name: PSNR $psnr dB against one process"
   fi
+  took "$name"
 done
 # A raw volume, read by slices: the cranium CT as raw int16 (when the build
 # extracted it) with the cranium scene's camera and transfer function.
@@ -54,16 +59,19 @@ if [ -f "$raw" ]; then
   else
     echo "FAILED: the raw scene did not render"; tail -5 "$temp"/raw-*.log; fail=1
   fi
+  took "raw slices"
 fi
 # Stored patches: 2 processes partition the volume and write the patches
 # with their metadata; 3 processes then render from them, each reading the
 # metadata and its own patches only; the image is the single-process one.
 patches="$temp/patches/engine.patches.json"
 mkdir -p "$temp/patches"
-if timeout --kill-after=10 120 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 \
+# Writing 2304 patches (each fsynced) takes 68 s under two busy loops on
+# both cores, and over 120 s with a third job: a hang still ends at 300 s.
+if timeout --kill-after=10 300 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 \
     "$renderer" "${common[@]}" --partition paper --partition-patch-size 16 \
     --write-patches "$patches" --output "$temp/write" > "$temp/write.log" 2>&1 &&
-  timeout --kill-after=10 120 "$mpiexec" --allow-run-as-root --oversubscribe -np 3 \
+  timeout --kill-after=10 300 "$mpiexec" --allow-run-as-root --oversubscribe -np 3 \
     "$renderer" "${common[@]}" --patches "$patches" --partition lpt \
     --output "$temp/stored" > "$temp/stored.log" 2>&1; then
   total=$(sed -n 's/^patches: //p' "$temp/stored.log")
@@ -79,6 +87,7 @@ if timeout --kill-after=10 120 "$mpiexec" --allow-run-as-root --oversubscribe -n
 else
   echo "FAILED: writing or rendering stored patches"; tail -n 5 "$temp/write.log" "$temp/stored.log"; fail=1
 fi
+took "stored patches"
 timeout --kill-after=10 60 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 \
   "$renderer" "${common[@]}" --patches "$temp/patches/absent.patches.json" \
   --output "$temp/absent" > "$temp/absent.log" 2>&1
@@ -95,5 +104,6 @@ status=$?
 if [ $status -eq 0 ] || [ $status -eq 124 ] || ! grep -q "/nonexistent/volume.zfp" "$temp/missing.log"; then
   echo "FAILED: a missing volume under mpiexec: exit $status"; tail -5 "$temp/missing.log"; fail=1
 fi
+took "bad input"
 [ $fail -eq 0 ] && echo "passed"
 exit $fail
