@@ -58,7 +58,6 @@ vtkStandardNewMacro(vtkAdaptivePreintegratedVolumeMapper);
 
 namespace
 {
-
 // Whether `ren` draws, besides `volume`, a visible prop with opaque
 // geometry (other volumes do not write depth): only then is the depth
 // buffer worth reading. A prop without bounds draws nothing (ParaView's
@@ -83,6 +82,7 @@ bool HasOpaqueGeometryBesides(vtkRenderer* ren, vtkVolume* volume)
   }
   return false;
 }
+
 // Pixels per side of the image tiles handed to threads: small enough to
 // balance rays of very different cost, large enough to amortise scheduling.
 constexpr int TileSize = 16;
@@ -154,6 +154,39 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   // but a TransferFunctionSize of 1024 or more makes it seconds.
   static constexpr double TableShare = 0.2;
   double RaysProgressStart = 0.0;
+
+  // What the last single-process image was made from (RenderImage).
+  struct FrameKey
+  {
+    bool Valid = false;
+    std::array<double, 16> WorldToNDC{};
+    std::array<double, 16> VolumeMatrix{};
+    std::array<int, 4> Size{};            ///< the viewport's tiled size and origin
+    std::array<const void*, 3> Objects{}; ///< input, scalars, property
+    std::array<vtkMTimeType, 4> Times{};  ///< theirs, and the mapper's
+    std::vector<float> GeometryDepth;
+    // The camera within 1e-7 of its largest entry: an offscreen VTK 9.2
+    // window renders twice per Render, with aspect ratios 3e-8 apart,
+    // which moves no ray by a measurable fraction of a pixel.
+    static bool Close(const std::array<double, 16>& a, const std::array<double, 16>& b)
+    {
+      double largest = 0.0, difference = 0.0;
+      for (int k = 0; k < 16; ++k)
+      {
+        largest = std::max(largest, std::abs(a[k]));
+        difference = std::max(difference, std::abs(a[k] - b[k]));
+      }
+      return difference <= 1e-7 * largest;
+    }
+    bool operator==(const FrameKey& o) const
+    {
+      return this->Valid && o.Valid && Close(this->WorldToNDC, o.WorldToNDC) &&
+        this->VolumeMatrix == o.VolumeMatrix && this->Size == o.Size &&
+        this->Objects == o.Objects && this->Times == o.Times &&
+        this->GeometryDepth == o.GeometryDepth;
+    }
+  };
+  FrameKey LastFrame;
 };
 
 //------------------------------------------------------------------------------
@@ -180,6 +213,8 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , DistributedCompositingInUse(PACKAGE_COMPOSITING)
   , IntermixIntersectingGeometry(1)
   , LastIntermixedGeometry(false)
+  , LastImageReused(false)
+  , NumberOfReusedImages(0)
   , WarnedDistributedGeometry(false)
   , LastNumberOfSamples(0)
   , LastNumberOfCellVisits(0)
@@ -363,6 +398,7 @@ void vtkAdaptivePreintegratedVolumeMapper::TimedFrame(
   catch (const std::exception& e)
   {
     vtkErrorMacro("Rendering failed: " << e.what());
+    this->Impl->LastFrame.Valid = false;
     this->UpdateProgress(1.0);
     this->SetProgressText(nullptr);
     return;
@@ -606,19 +642,27 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   int width = 0, height = 0, tileOrigin[2];
   ren->GetTiledSizeAndOrigin(&width, &height, tileOrigin, tileOrigin + 1);
   const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * std::max(height, 0);
-  impl.Width = width;
-  impl.Height = height;
-  impl.RGBA.assign(4 * pixels, 0.0f);
-  impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
-  impl.SampleCount.assign(pixels, 0);
-  impl.DrawDepth = 1e-6;
+  // What makes a new image: cleared only once the last one cannot be
+  // reused (below).
+  const auto startImage = [&]()
+  {
+    impl.LastFrame.Valid = false;
+    impl.Width = width;
+    impl.Height = height;
+    impl.RGBA.assign(4 * pixels, 0.0f);
+    impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
+    impl.SampleCount.assign(pixels, 0);
+    this->LastNumberOfSamples = 0;
+    this->LastNumberOfCellVisits = 0;
+    this->LastNumberOfPatchVisits = 0;
+    this->LastNumberOfLinearPatchVisits = 0;
+  };
+  this->LastImageReused = false;
   this->LastIntermixedGeometry = false;
-  this->LastNumberOfSamples = 0;
-  this->LastNumberOfCellVisits = 0;
-  this->LastNumberOfPatchVisits = 0;
-  this->LastNumberOfLinearPatchVisits = 0;
+  impl.DrawDepth = 1e-6;
   if (pixels == 0)
   {
+    startImage();
     return;
   }
 
@@ -670,6 +714,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   const int x1 = footprint.Pixels.X1, y1 = footprint.Pixels.Y1;
   if (footprint.Pixels.Empty())
   {
+    startImage();
     return;
   }
   // The opaque geometry's depth over the footprint, where rays stop. The
@@ -691,6 +736,31 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
       geometryDepth.clear();
     }
   }
+
+  // The same rays through the same data, transfer functions, options and
+  // geometry make the same image: a window redrawn, or another prop of the
+  // view changed, reuses the last one. The key holds the camera and the
+  // volume's matrix by value, the rest by modification time (a
+  // vtkVolumeProperty's includes its transfer functions', the image's its
+  // arrays').
+  Internals::FrameKey key;
+  key.WorldToNDC = ToArray(worldToNDC);
+  key.VolumeMatrix = ToArray(vol->GetMatrix());
+  key.Size = { width, height, tileOrigin[0], tileOrigin[1] };
+  key.Objects = { input, scalars, vol->GetProperty() };
+  key.Times = { input->GetMTime(), scalars->GetMTime(), vol->GetProperty()->GetMTime(),
+    this->GetMTime() };
+  key.GeometryDepth = std::move(geometryDepth);
+  key.Valid = true;
+  if (impl.LastFrame == key && impl.Width == width && impl.Height == height)
+  {
+    this->LastImageReused = true;
+    ++this->NumberOfReusedImages;
+    return;
+  }
+  startImage();
+  impl.LastFrame = std::move(key);
+  const std::vector<float>& stopDepth = impl.LastFrame.GeometryDepth;
 
   const apv::RaySettings& settings = frame.Ray;
   const apv::Compositor compositor = frame.Preintegrated
@@ -738,10 +808,10 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
             {
               continue;
             }
-            if (!geometryDepth.empty())
+            if (!stopDepth.empty())
             {
               const float depth =
-                geometryDepth[static_cast<std::size_t>(y - y0) * (x1 - x0) + (x - x0)];
+                stopDepth[static_cast<std::size_t>(y - y0) * (x1 - x0) + (x - x0)];
               double distance;
               if (depth < 1.0f && rays.DistanceToDepth(x, y, 2.0 * depth - 1.0, distance))
               {
@@ -830,6 +900,8 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
                         "volume is drawn at one depth, in front of geometry inside it");
       }
       this->LastIntermixedGeometry = false;
+      this->LastImageReused = false;
+      impl.LastFrame.Valid = false; // the image is the distributed frame's
       if (property->GetShade(0) && root)
       {
         vtkWarningMacro(

@@ -354,6 +354,17 @@ public:
   /// How often the preintegration table has been built; tests use it to check
   /// that it is rebuilt only when the transfer functions change.
   vtkGetMacro(NumberOfTableBuilds, int);
+  ///@{
+  /// A single-process render whose camera, viewport, volume matrix, input,
+  /// scalars, property (with its transfer functions), mapper options and
+  /// opaque geometry's depth all equal the last render's casts no ray: it
+  /// draws the last image again (a window redrawn, another prop of the view
+  /// changed). GetLastImageReused says whether the last render did so, and
+  /// the counters above (samples, cells, patches) then still describe the
+  /// image shown. Distributed frames always render.
+  vtkGetMacro(LastImageReused, bool);
+  vtkGetMacro(NumberOfReusedImages, int);
+  ///@}
 
 protected:
   vtkAdaptivePreintegratedVolumeMapper();
@@ -381,6 +392,8 @@ protected:
   int DistributedCompositingInUse;
   vtkTypeBool IntermixIntersectingGeometry;
   bool LastIntermixedGeometry;
+  bool LastImageReused;
+  int NumberOfReusedImages;
   bool WarnedDistributedGeometry;
 
   int FillInputPortInformation(int port, vtkInformation* info) override;

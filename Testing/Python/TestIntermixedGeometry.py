@@ -2,7 +2,8 @@
 a box through the engine's volume stops the rays at its depth. The mapper
 reads the depth buffer of ParaView's render view, the volume's image is
 that of the volume alone wherever the box is not drawn, and where it is the
-volume behind the box is gone (less alpha, somewhere a visible part).
+volume behind the box is gone (less alpha, somewhere a visible part). A new
+colour for the box re-renders the view, and the mapper reuses its image.
 
 Usage: pvbatch TestIntermixedGeometry.py SCENE.json
 """
@@ -46,6 +47,14 @@ box_display.DiffuseColor = [1.0, 0.0, 0.0]
 pvs.Render(view)
 with_box = volume_rgba(mapper)
 check(mapper.GetLastIntermixedGeometry(), "with the box the depth buffer was read")
+check(not mapper.GetLastImageReused(), "the box's arrival made a new image")
+
+# Another representation changes, the volume and the box's depth do not:
+# ParaView renders the whole view again, the mapper draws its last image.
+box_display.DiffuseColor = [0.0, 0.0, 1.0]
+pvs.Render(view)
+check(mapper.GetLastImageReused(), "a new colour for the box reuses the volume's image")
+check((volume_rgba(mapper) == with_box).all(), "the reused image is the last one")
 
 # Where the box is drawn: the box alone, on black.
 display.Visibility = 0

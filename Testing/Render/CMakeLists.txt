@@ -38,6 +38,7 @@ set(other_tests
   TestAdaptiveVolumeMapperTableRebuild
   TestAdaptiveVolumeMapperProgress
   TestAdaptiveVolumeMapperIntermixedGeometry
+  TestAdaptiveVolumeMapperImageReuse
   TestAdaptiveVolumeMapperHardCases
   TestAdaptiveVolumeMapperGeometry
   TestSceneFile)
