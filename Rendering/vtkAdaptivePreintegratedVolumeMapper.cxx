@@ -165,9 +165,10 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
     std::array<const void*, 3> Objects{}; ///< input, scalars, property
     std::array<vtkMTimeType, 4> Times{};  ///< theirs, and the mapper's
     std::vector<float> GeometryDepth;
-    // The camera within 1e-7 of its largest entry: an offscreen VTK 9.2
-    // window renders twice per Render, with aspect ratios 3e-8 apart,
-    // which moves no ray by a measurable fraction of a pixel.
+    // The camera within 1e-7 of its largest entry: consecutive renders of
+    // an unchanged offscreen view in VTK 9.2 (some of them made by
+    // vtkWindowToImageFilter) saw aspect ratios 3e-8 apart, which moves no
+    // ray by a measurable fraction of a pixel.
     static bool Close(const std::array<double, 16>& a, const std::array<double, 16>& b)
     {
       double largest = 0.0, difference = 0.0;
