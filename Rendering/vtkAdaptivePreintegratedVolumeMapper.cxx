@@ -165,10 +165,11 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
     std::array<const void*, 3> Objects{}; ///< input, scalars, property
     std::array<vtkMTimeType, 4> Times{};  ///< theirs, and the mapper's
     std::vector<float> GeometryDepth;
-    // The camera within 1e-7 of its largest entry: consecutive renders of
-    // an unchanged offscreen view in VTK 9.2 (some of them made by
-    // vtkWindowToImageFilter) saw aspect ratios 3e-8 apart, which moves no
-    // ray by a measurable fraction of a pixel.
+    // The camera within 1e-7 of its largest entry: vtkWindowToImageFilter
+    // re-renders an unchanged view with an aspect ratio 3e-8 away from the
+    // window's. Casting again for it changed the cranium CT's 512^2 image
+    // by at most 1.8e-5 (RMS 1.3e-7, 11 of 26.8 M samples: rays at an
+    // adaptive cut's threshold); reusing keeps the window's own image.
     static bool Close(const std::array<double, 16>& a, const std::array<double, 16>& b)
     {
       double largest = 0.0, difference = 0.0;
