@@ -165,10 +165,9 @@ int TestAdaptiveVolumeMapperProgress(int, char*[])
   }
 
   // An image of over 2^21 covered pixels is cast in batches, reported
-  // between them. The default table size: lookups in the 1024^2 table miss
-  // the caches, and the frame would take ten times longer.
-  // Uniform sampling: the adaptive default places some 200 samples per ray
-  // in this small, steep field.
+  // between them. The default table size and uniform sampling keep that
+  // frame short: the adaptive default places some 200 samples per ray in
+  // this small, steep field (23 s at 1500^2 on this VM).
   mapper->SetTransferFunctionSize(256);
   mapper->SetSamplingMethodToUniform();
   recorder.Reports.clear();
