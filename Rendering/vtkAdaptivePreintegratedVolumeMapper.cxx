@@ -150,8 +150,8 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   // Progress: a frame that rebuilds the table reports the build in
   // [0, TableShare) and the rays in [TableShare, 1]; other frames report the
   // rays in [0, 1]. The share is a fixed guess, as in most VTK filters: at
-  // the default sizes a table costs some 20 ms against frames of 0.1-2 s,
-  // but a TransferFunctionSize of 1024 or more makes it seconds.
+  // the default sizes a table costs some 20 ms against frames of 0.1-2 s;
+  // 1024 entries took 0.2-0.3 s on 2 threads, and the build grows as n^2.
   static constexpr double TableShare = 0.2;
   double RaysProgressStart = 0.0;
 
