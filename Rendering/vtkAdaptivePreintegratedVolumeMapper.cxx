@@ -7,6 +7,7 @@
 #include "PatchGrid.h"
 #include "PreintegrationTable.h"
 #include "RayCaster.h"
+#include "Shading.h"
 
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
@@ -16,6 +17,8 @@
 #include "vtkFloatArray.h"
 #include "vtkImageData.h"
 #include "vtkInformation.h"
+#include "vtkLight.h"
+#include "vtkLightCollection.h"
 #include "vtkMath.h"
 #include "vtkMatrix3x3.h"
 #include "vtkMatrix4x4.h"
@@ -81,6 +84,98 @@ bool HasOpaqueGeometryBesides(vtkRenderer* ren, vtkVolume* volume)
     }
   }
   return false;
+}
+
+// The points at which a gradient opacity function is sampled over its range.
+constexpr int GradientOpacitySamples = 1024;
+
+// What the gradients of a frame do, from the volume property and the
+// renderer's lights. As vtkFixedPointVolumeRayCastMapper does, every light
+// counts as directional, from its position towards its focal point
+// (camera and headlights follow the camera: their transformed position).
+// indexToWorld maps the input's index space to world space (row-major 4x4).
+apv::ShadingModel ShadingOf(
+  vtkRenderer* ren, vtkVolumeProperty* property, const double* indexToWorld)
+{
+  apv::ShadingModel model;
+  for (int r = 0; r < 3; ++r)
+  {
+    for (int c = 0; c < 3; ++c)
+    {
+      model.IndexToWorld[3 * r + c] = indexToWorld[4 * r + c];
+    }
+  }
+  // The mean voxel spacing: the mean length of the index axes in world space.
+  double spacing = 0.0;
+  for (int c = 0; c < 3; ++c)
+  {
+    const double* m = model.IndexToWorld.data();
+    spacing += std::sqrt(m[c] * m[c] + m[3 + c] * m[3 + c] + m[6 + c] * m[6 + c]) / 3.0;
+  }
+  model.GradientMagnitudeScale = spacing;
+  if (property->HasGradientOpacity(0) && !property->GetDisableGradientOpacity(0))
+  {
+    vtkPiecewiseFunction* f = property->GetGradientOpacity(0);
+    double range[2];
+    f->GetRange(range);
+    model.GradientOpacity.Minimum = range[0];
+    model.GradientOpacity.Maximum = range[1];
+    model.GradientOpacity.Values.resize(GradientOpacitySamples);
+    f->GetTable(range[0], range[1], GradientOpacitySamples, model.GradientOpacity.Values.data());
+    // A function of 1 everywhere changes nothing: the default one that any
+    // GetGradientOpacity call creates (VTK's own mappers call it) must not
+    // cost a gradient per sample.
+    if (std::all_of(model.GradientOpacity.Values.begin(), model.GradientOpacity.Values.end(),
+          [](double v) { return v == 1.0; }))
+    {
+      model.GradientOpacity = apv::GradientOpacityFunction();
+    }
+  }
+  model.Shade = property->GetShade(0) != 0;
+  if (!model.Shade)
+  {
+    return model;
+  }
+  model.Ambient = property->GetAmbient(0);
+  model.Diffuse = property->GetDiffuse(0);
+  model.Specular = property->GetSpecular(0);
+  model.SpecularPower = property->GetSpecularPower(0);
+  model.TwoSidedLighting = ren->GetTwoSidedLighting() != 0;
+  vtkLightCollection* lights = ren->GetLights();
+  vtkCollectionSimpleIterator it;
+  lights->InitTraversal(it);
+  while (vtkLight* light = lights->GetNextLight(it))
+  {
+    if (!light->GetSwitch())
+    {
+      continue;
+    }
+    double position[3], focal[3];
+    light->GetTransformedPosition(position);
+    light->GetTransformedFocalPoint(focal);
+    const double direction[3] = { position[0] - focal[0], position[1] - focal[1],
+      position[2] - focal[2] };
+    const double norm = vtkMath::Norm(direction);
+    if (!(norm > 0.0) || !std::isfinite(norm))
+    {
+      continue; // no direction: VTK's ray casters skip it too (a NaN direction)
+    }
+    apv::DirectionalLight d;
+    const double intensity = light->GetIntensity();
+    double ambient[3], diffuse[3], specular[3];
+    light->GetAmbientColor(ambient);
+    light->GetDiffuseColor(diffuse);
+    light->GetSpecularColor(specular);
+    for (int c = 0; c < 3; ++c)
+    {
+      d.ToLight[c] = direction[c] / norm;
+      d.Ambient[c] = intensity * ambient[c];
+      d.Diffuse[c] = intensity * diffuse[c];
+      d.Specular[c] = intensity * specular[c];
+    }
+    model.Lights.push_back(d);
+  }
+  return model;
 }
 
 // Pixels per side of the image tiles handed to threads: small enough to
@@ -165,6 +260,7 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
     std::array<const void*, 3> Objects{}; ///< input, scalars, property
     std::array<vtkMTimeType, 4> Times{};  ///< theirs, and the mapper's
     std::vector<float> GeometryDepth;
+    apv::ShadingModel Shading; ///< lights included, which no MTime above covers
     // The camera within 1e-7 of its largest entry: vtkWindowToImageFilter
     // re-renders an unchanged view with an aspect ratio 3e-8 away from the
     // window's. Casting again for it changed the cranium CT's 512^2 image
@@ -185,7 +281,7 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
       return this->Valid && o.Valid && Close(this->WorldToNDC, o.WorldToNDC) &&
         this->VolumeMatrix == o.VolumeMatrix && this->Size == o.Size &&
         this->Objects == o.Objects && this->Times == o.Times &&
-        this->GeometryDepth == o.GeometryDepth;
+        this->GeometryDepth == o.GeometryDepth && this->Shading == o.Shading;
     }
   };
   FrameKey LastFrame;
@@ -222,6 +318,7 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , LastNumberOfCellVisits(0)
   , LastNumberOfPatchVisits(0)
   , LastNumberOfLinearPatchVisits(0)
+  , LastNumberOfGradientEvaluations(0)
   , LastRenderSeconds(0.0)
   , LastTableBuildSeconds(0.0)
   , NumberOfTableBuilds(0)
@@ -364,11 +461,6 @@ void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* v
   }
 
   vtkVolumeProperty* property = vol->GetProperty();
-  if (property->GetShade(0))
-  {
-    vtkWarningMacro("Shading is not supported yet; rendering without it (no gradients computed)");
-  }
-
   this->TimedFrame(ren, vol,
     [&]()
     {
@@ -658,6 +750,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     this->LastNumberOfCellVisits = 0;
     this->LastNumberOfPatchVisits = 0;
     this->LastNumberOfLinearPatchVisits = 0;
+    this->LastNumberOfGradientEvaluations = 0;
   };
   this->LastImageReused = false;
   this->LastIntermixedGeometry = false;
@@ -753,6 +846,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   key.Times = { input->GetMTime(), scalars->GetMTime(), vol->GetProperty()->GetMTime(),
     this->GetMTime() };
   key.GeometryDepth = std::move(geometryDepth);
+  key.Shading = ShadingOf(ren, vol->GetProperty(), indexToWorld->GetData());
   key.Valid = true;
   if (impl.LastFrame == key && impl.Width == width && impl.Height == height)
   {
@@ -763,6 +857,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   startImage();
   impl.LastFrame = std::move(key);
   const std::vector<float>& stopDepth = impl.LastFrame.GeometryDepth;
+  const apv::ShadingModel& shading = impl.LastFrame.Shading;
 
   const apv::RaySettings& settings = frame.Ray;
   const apv::Compositor compositor = frame.Preintegrated
@@ -779,9 +874,10 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   {
     using T = std::remove_const_t<std::remove_pointer_t<decltype(values)>>;
     const apv::VolumeScene<T> scene{ apv::PatchView<T>{ values, strides, cells },
-      impl.Patches.get(), &compositor, settings };
+      impl.Patches.get(), &compositor, settings, &shading };
     vtkSMPThreadLocal<std::shared_ptr<apv::RayCaster<T>>> casters;
     vtkSMPThreadLocal<vtkIdType> samples(0);
+    vtkSMPThreadLocal<vtkIdType> gradients(0);
     // Large images are cast in a few batches of tiles, with a progress
     // event between batches (ParaView's progress bar); an image of up to a
     // megapixel is one batch, so its threads never wait at a batch's end.
@@ -796,6 +892,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
         caster = std::make_shared<apv::RayCaster<T>>(scene);
       }
       vtkIdType& count = samples.Local();
+      vtkIdType& gradientCount = gradients.Local();
       for (vtkIdType tile = first; tile < last; ++tile)
       {
         const int tx = x0 + static_cast<int>(tile % tilesX) * TileSize;
@@ -826,6 +923,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
             impl.Depth[pixel] = static_cast<float>(result.FirstHitDepth);
             impl.SampleCount[pixel] = result.Samples;
             count += result.Samples;
+            gradientCount += result.GradientEvaluations;
           }
         }
       }
@@ -838,6 +936,10 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     for (vtkIdType c : samples)
     {
       this->LastNumberOfSamples += c;
+    }
+    for (vtkIdType c : gradients)
+    {
+      this->LastNumberOfGradientEvaluations += c;
     }
     for (const std::shared_ptr<apv::RayCaster<T>>& caster : casters)
     {
@@ -879,6 +981,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
   this->LastNumberOfCellVisits = 0;
   this->LastNumberOfPatchVisits = 0;
   this->LastNumberOfLinearPatchVisits = 0;
+  this->LastNumberOfGradientEvaluations = 0;
   this->TimedFrame(ren, vol,
     [&]()
     {
@@ -904,10 +1007,13 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
       this->LastIntermixedGeometry = false;
       this->LastImageReused = false;
       impl.LastFrame.Valid = false; // the image is the distributed frame's
-      if (property->GetShade(0) && root)
+      // Gradients at block faces need the neighbours' points (ghost
+      // layers), which the distributed input does not carry yet.
+      const double identity[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
+      if (root && ShadingOf(ren, property, identity).NeedsGradients())
       {
-        vtkWarningMacro(
-          "Shading is not supported yet; rendering without it (no gradients computed)");
+        vtkWarningMacro("Shading and gradient opacity are not supported in distributed frames "
+                        "yet; rendering without them (no gradients computed)");
       }
       this->UpdateTransferFunction(property, whole.Range);
       impl.Frame->UpdatePatches(this->PatchSize, impl.TransferFunction);

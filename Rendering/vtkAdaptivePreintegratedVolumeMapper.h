@@ -347,6 +347,12 @@ public:
   vtkGetMacro(LastNumberOfCellVisits, vtkIdType);
   vtkGetMacro(LastNumberOfPatchVisits, vtkIdType);
   vtkGetMacro(LastNumberOfLinearPatchVisits, vtkIdType);
+  /// Gradients evaluated during the last render, for lighting and gradient
+  /// opacity: 0 when the property shades nothing and has no gradient
+  /// opacity (no gradient is computed then). Each sample that ends a
+  /// segment with some opacity is evaluated once, so transparent space costs
+  /// none.
+  vtkGetMacro(LastNumberOfGradientEvaluations, vtkIdType);
   /// Seconds the last render took (ray casting and compositing, without
   /// drawing), and the part of it spent rebuilding the preintegration table.
   vtkGetMacro(LastRenderSeconds, double);
@@ -402,6 +408,7 @@ protected:
   vtkIdType LastNumberOfCellVisits;
   vtkIdType LastNumberOfPatchVisits;
   vtkIdType LastNumberOfLinearPatchVisits;
+  vtkIdType LastNumberOfGradientEvaluations;
   double LastRenderSeconds;
   double LastTableBuildSeconds;
   int NumberOfTableBuilds;

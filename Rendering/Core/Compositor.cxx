@@ -24,13 +24,94 @@ void CheckThreshold(double threshold)
   }
 }
 
+// Lights a segment of premultiplied colour rgb and opacity alpha whose ends
+// have the shades f and b, w being the back end's weight (Compositor::
+// Composite with a shader). Returns false when gradient opacity left it
+// transparent.
+inline bool ShadeSegment(
+  const SampleShade& f, const SampleShade& b, double w, double rgb[3], double& alpha)
+{
+  const double opacityFactor = 0.5 * (double(f.Opacity) + double(b.Opacity));
+  if (opacityFactor != 1.0)
+  {
+    if (!(opacityFactor > 0.0))
+    {
+      return false;
+    }
+    // The factor scales the optical depth; an opaque segment stays opaque.
+    const double scaled = alpha >= 1.0 ? 1.0 : -std::expm1(opacityFactor * std::log1p(-alpha));
+    const double k = scaled / alpha;
+    rgb[0] *= k;
+    rgb[1] *= k;
+    rgb[2] *= k;
+    alpha = scaled;
+    if (!(alpha > 0.0))
+    {
+      return false;
+    }
+  }
+  const double v = 1.0 - w;
+  for (int c = 0; c < 3; ++c)
+  {
+    rgb[c] = rgb[c] * (v * f.Diffuse[c] + w * b.Diffuse[c]) +
+      alpha * (v * f.Specular[c] + w * b.Specular[c]);
+  }
+  return true;
+}
+
+// The shade of a stream's samples, each asked for once: the front's is
+// kept while consecutive segments have some opacity. Empty when unshaded.
+template <bool Shaded>
+struct ShadeCache
+{
+  ShadeCache(RayShader*, const RayAccumulator&, bool) {}
+  void Skip() {}
+  bool Apply(double, double, double, double*, double&) { return true; }
+  void Store(RayAccumulator&) const {}
+};
+
+template <>
+struct ShadeCache<true>
+{
+  RayShader* Shader;
+  bool FrontKnown;
+  SampleShade Front;
+
+  ShadeCache(RayShader* shader, const RayAccumulator& acc, bool joined)
+    : Shader(shader)
+    , FrontKnown(joined && acc.FrontShaded)
+    , Front(acc.FrontShade)
+  {
+  }
+  // The segment's back sample becomes the next front, unshaded.
+  void Skip() { this->FrontKnown = false; }
+  // Shades the segment [frontDepth, backDepth]; false: transparent now.
+  bool Apply(double frontDepth, double backDepth, double w, double* rgb, double& alpha)
+  {
+    if (!this->FrontKnown)
+    {
+      this->Front = this->Shader->Shade(frontDepth);
+    }
+    const SampleShade back = this->Shader->Shade(backDepth);
+    const bool visible = ShadeSegment(this->Front, back, w, rgb, alpha);
+    this->Front = back;
+    this->FrontKnown = true;
+    return visible;
+  }
+  void Store(RayAccumulator& acc) const
+  {
+    acc.FrontShaded = this->FrontKnown;
+    acc.FrontShade = this->Front;
+  }
+};
+
 // The loop shared by both methods; `classify` gives a segment's
 // premultiplied RGBA. Inlined per method, so the per-segment call is free.
 // Stream: the first segment starts at acc.Front (when set), and the last
 // sample becomes the new front.
-template <bool Stream, typename Classify>
+template <bool Stream, bool Shaded, typename Classify>
 bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator& acc,
-  double threshold, const Classify& classify)
+  double threshold, RayShader* shader, bool postClassification, const Classify& classify)
 {
   if (acc.Terminated)
   {
@@ -46,6 +127,7 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
   bool terminated = false;
   const bool joined = Stream && acc.HasFront;
   Sample front = joined ? acc.Front : samples[0];
+  ShadeCache<Shaded> shades(shader, acc, joined);
   // Each sample's value is tested once, as the back of one segment, and
   // carried over as the front of the next.
   bool frontFinite = std::isfinite(front.value);
@@ -62,11 +144,19 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
     front = back;
     if (!segment)
     {
+      shades.Skip();
       continue;
     }
     double s[4];
     classify(frontValue, back.value, length, s);
     if (!(s[3] > 0.0))
+    {
+      shades.Skip();
+      continue;
+    }
+    if (Shaded &&
+      !shades.Apply(
+        frontDepth, back.depth, postClassification ? 0.0 : BackShadeWeight(s[3]), s, s[3]))
     {
       continue;
     }
@@ -94,6 +184,7 @@ bool CompositeSegments(const Sample* samples, std::size_t count, RayAccumulator&
   {
     acc.Front = samples[count - 1];
     acc.HasFront = true;
+    shades.Store(acc);
   }
   return terminated;
 }
@@ -107,10 +198,10 @@ using IndexPoint = TransferFunctionTable::IndexPoint;
 // one loop so that nothing in it is a call: each sample prepared once, the
 // depth blend kept while the length repeats, and segments of the fixed
 // length (uniform sampling) looked up in one pre-blended slice.
-template <bool Stream>
+template <bool Stream, bool Shaded>
 bool CompositeFractional(const PreintegrationTable& table, const float* fixedSlice,
   double fixedLength, const Sample* samples, std::size_t count, RayAccumulator& acc,
-  double threshold)
+  double threshold, RayShader* shader)
 {
   if (acc.Terminated)
   {
@@ -131,6 +222,7 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
   bool terminated = false;
   const bool joined = Stream && acc.HasFront;
   Sample front = joined ? acc.Front : samples[0];
+  ShadeCache<Shaded> shades(shader, acc, joined);
   bool frontFinite = std::isfinite(front.value);
   IndexPoint pf = iv.Prepare(front.value);
 
@@ -153,15 +245,17 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
     frontFinite = backFinite;
     if (!segment)
     {
+      shades.Skip();
       continue;
     }
     // The exact mean extinction of the ramp.
     const double tauBar = iv.MeanExtinction(p0, pb);
     if (!(tauBar > 0.0))
     {
+      shades.Skip();
       continue;
     }
-    const double alpha = OpacityOf(length * tauBar);
+    double alpha = OpacityOf(length * tauBar);
 
     // The four entries and their weights.
     const BilinearEntries w = LookupEntries(n, p0.X, pb.X);
@@ -197,14 +291,19 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
     }
     // Chroma weight 0: all the interpolated entries are transparent.
     const double scale = sum[3] > 0.0f ? alpha / sum[3] : 0.0;
+    double rgb[3] = { scale * sum[0], scale * sum[1], scale * sum[2] };
+    if (Shaded && !shades.Apply(frontDepth, back.depth, BackShadeWeight(alpha), rgb, alpha))
+    {
+      continue;
+    }
     if (firstHit == std::numeric_limits<double>::infinity())
     {
       firstHit = frontDepth;
     }
     const double t = 1.0 - c[3];
-    c[0] += t * (scale * sum[0]);
-    c[1] += t * (scale * sum[1]);
-    c[2] += t * (scale * sum[2]);
+    c[0] += t * rgb[0];
+    c[1] += t * rgb[1];
+    c[2] += t * rgb[2];
     c[3] += t * alpha;
     if (c[3] >= threshold)
     {
@@ -221,6 +320,7 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
   {
     acc.Front = samples[count - 1];
     acc.HasFront = true;
+    shades.Store(acc);
   }
   return terminated;
 }
@@ -277,19 +377,23 @@ Compositor::Compositor(const TransferFunctionTable& tf, const CompositorSettings
   CheckThreshold(settings.TerminationOpacity);
 }
 
-bool Compositor::Composite(const Sample* samples, std::size_t count, RayAccumulator& acc) const
+bool Compositor::Composite(
+  const Sample* samples, std::size_t count, RayAccumulator& acc, RayShader* shader) const
 {
-  return this->Run<false>(samples, count, acc);
+  return shader ? this->Run<false, true>(samples, count, acc, shader)
+                : this->Run<false, false>(samples, count, acc, nullptr);
 }
 
 bool Compositor::CompositeStream(
-  const Sample* samples, std::size_t count, RayAccumulator& acc) const
+  const Sample* samples, std::size_t count, RayAccumulator& acc, RayShader* shader) const
 {
-  return this->Run<true>(samples, count, acc);
+  return shader ? this->Run<true, true>(samples, count, acc, shader)
+                : this->Run<true, false>(samples, count, acc, nullptr);
 }
 
-template <bool Stream>
-bool Compositor::Run(const Sample* samples, std::size_t count, RayAccumulator& acc) const
+template <bool Stream, bool Shaded>
+bool Compositor::Run(
+  const Sample* samples, std::size_t count, RayAccumulator& acc, RayShader* shader) const
 {
   const double threshold = this->Settings.TerminationOpacity;
   if (this->Method == CompositingMethod::Preintegrated)
@@ -298,11 +402,11 @@ bool Compositor::Run(const Sample* samples, std::size_t count, RayAccumulator& a
     const PreintegrationSettings& settings = table.GetSettings();
     if (settings.Quantizer.GetMode() == DepthQuantizerMode::Improved && settings.FractionalIndex)
     {
-      return CompositeFractional<Stream>(table,
+      return CompositeFractional<Stream, Shaded>(table,
         this->FixedLengthSlice.empty() ? nullptr : this->FixedLengthSlice.data(),
-        this->Settings.FixedLength, samples, count, acc, threshold);
+        this->Settings.FixedLength, samples, count, acc, threshold, shader);
     }
-    return CompositeSegments<Stream>(samples, count, acc, threshold,
+    return CompositeSegments<Stream, Shaded>(samples, count, acc, threshold, shader, false,
       [&table](double front, double back, double length, double* out)
       {
         const RGBA e = table.Lookup(front, back, length);
@@ -314,7 +418,7 @@ bool Compositor::Run(const Sample* samples, std::size_t count, RayAccumulator& a
   }
   const TransferFunctionTable& tf = *this->TF;
   const double invUnit = 1.0 / tf.GetUnitDistance();
-  return CompositeSegments<Stream>(samples, count, acc, threshold,
+  return CompositeSegments<Stream, Shaded>(samples, count, acc, threshold, shader, true,
     [&tf, invUnit](double front, double, double length, double* out)
     {
       const double x = tf.FractionalIndex(front);

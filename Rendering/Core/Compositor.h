@@ -12,6 +12,7 @@
 #include "Defaults.h"
 #include "PreintegrationTable.h"
 #include "Sample.h"
+#include "Shading.h"
 #include "TransferFunctionTable.h"
 
 #include <array>
@@ -41,6 +42,10 @@ struct RayAccumulator
   /// the front of the next segment, while a run of samples is open.
   bool HasFront = false;
   Sample Front{ 0.0, 0.0 };
+  /// Shaded streaming: the front's shade, when it was computed (the front
+  /// ended a segment with some opacity).
+  bool FrontShaded = false;
+  SampleShade FrontShade;
 };
 
 /// Puts a separately composited fragment `back` (say a reduced package of
@@ -112,24 +117,50 @@ public:
 
   /// Composites one package behind what `acc` holds: its segments are
   /// those between its consecutive samples. Returns acc.Terminated.
-  bool Composite(const Sample* samples, std::size_t count, RayAccumulator& acc) const;
+  bool Composite(const Sample* samples, std::size_t count, RayAccumulator& acc) const
+  {
+    return this->Composite(samples, count, acc, nullptr);
+  }
   bool Composite(const SampleList& samples, RayAccumulator& acc) const
   {
-    return this->Composite(samples.data(), samples.size(), acc);
+    return this->Composite(samples.data(), samples.size(), acc, nullptr);
   }
+  /**
+   * The same, lit and with gradient opacity (ShadingModel): a segment of
+   * premultiplied colour C and opacity a, whose ends have the shades f and
+   * b (the shader's, asked only for the ends of segments with some
+   * opacity), becomes opacity a' = 1 - (1 - a)^((f.Opacity + b.Opacity) / 2)
+   * and colour C a'/a * D + a' S, where D and S are interpolated between
+   * the ends: (1 - w) f + w b, w = BackShadeWeight(a) through the table
+   * (Lum et al.'s linear shade along the segment), w = 0 in
+   * post-classification (the front sample classifies the segment). A null
+   * shader composites unshaded.
+   */
+  bool Composite(
+    const Sample* samples, std::size_t count, RayAccumulator& acc, RayShader* shader) const;
 
   /// Composites the next samples of a run that arrives in pieces (a ray's
   /// samples patch by patch): the first segment joins the run's last sample
   /// so far (acc.Front) to samples[0]; the last sample becomes the new
   /// front. The same result as one Composite of the whole run, to the bit.
   /// Returns acc.Terminated.
-  bool CompositeStream(const Sample* samples, std::size_t count, RayAccumulator& acc) const;
+  bool CompositeStream(const Sample* samples, std::size_t count, RayAccumulator& acc) const
+  {
+    return this->CompositeStream(samples, count, acc, nullptr);
+  }
+  /// The same, shaded as Composite with a shader says.
+  bool CompositeStream(
+    const Sample* samples, std::size_t count, RayAccumulator& acc, RayShader* shader) const;
   /// Ends the run: the next CompositeStream starts a new one.
-  static void EndStream(RayAccumulator& acc) { acc.HasFront = false; }
+  static void EndStream(RayAccumulator& acc)
+  {
+    acc.HasFront = false;
+    acc.FrontShaded = false;
+  }
 
 private:
-  template <bool Stream>
-  bool Run(const Sample* samples, std::size_t count, RayAccumulator& acc) const;
+  template <bool Stream, bool Shaded>
+  bool Run(const Sample* samples, std::size_t count, RayAccumulator& acc, RayShader* shader) const;
 
   CompositingMethod Method;
   CompositorSettings Settings;

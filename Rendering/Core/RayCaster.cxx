@@ -9,6 +9,10 @@ RayCaster<T>::RayCaster(const VolumeScene<T>& scene)
   : Scene(scene)
   , Sampler(scene.Volume, *scene.Patches, scene.Settings, this->Package)
 {
+  if (scene.Shading && scene.Shading->NeedsGradients())
+  {
+    this->Shader = std::make_unique<GradientShader<T>>(scene.Volume, *scene.Shading);
+  }
 }
 
 template <typename T>
@@ -17,11 +21,17 @@ RayResult RayCaster<T>::Trace(const IndexRay& ray, double tMin, double tMax)
   RayAccumulator acc;
   std::uint32_t samples = 0;
   const Compositor& compositor = *this->Scene.Composite;
+  GradientShader<T>* shader = this->Shader.get();
+  const std::uint64_t gradientsBefore = shader ? shader->GetEvaluations() : 0;
+  if (shader)
+  {
+    shader->BeginRay(ray);
+  }
   this->SampleRay(ray, tMin, tMax,
     [&](const Sample* block, std::size_t count, bool endOfRun)
     {
       samples += static_cast<std::uint32_t>(count);
-      const bool opaque = compositor.CompositeStream(block, count, acc);
+      const bool opaque = compositor.CompositeStream(block, count, acc, shader);
       if (endOfRun)
       {
         Compositor::EndStream(acc);
@@ -30,7 +40,8 @@ RayResult RayCaster<T>::Trace(const IndexRay& ray, double tMin, double tMax)
     });
   return { { static_cast<float>(acc.RGBA[0]), static_cast<float>(acc.RGBA[1]),
              static_cast<float>(acc.RGBA[2]), static_cast<float>(acc.RGBA[3]) },
-    acc.FirstHitDepth, samples };
+    acc.FirstHitDepth, samples,
+    static_cast<std::uint32_t>(shader ? shader->GetEvaluations() - gradientsBefore : 0) };
 }
 
 #define apv_RayCaster_INSTANTIATE(T) template class RayCaster<T>

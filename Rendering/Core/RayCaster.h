@@ -17,9 +17,11 @@
 #include "PatchSampler.h"
 #include "RayGeometry.h"
 #include "Sample.h"
+#include "Shading.h"
 
 #include <array>
 #include <cstdint>
+#include <memory>
 
 namespace apv
 {
@@ -32,6 +34,10 @@ struct VolumeScene
   const PatchGrid* Patches;    ///< its patches, statistics and visibility
   const Compositor* Composite; ///< table (or transfer function) and termination
   RaySettings Settings;
+  /// Lighting and gradient opacity; null, or a model that needs no
+  /// gradient, composites unshaded and computes no gradient. Must outlive
+  /// the casters.
+  const ShadingModel* Shading = nullptr;
 };
 
 /// The result of one ray.
@@ -40,6 +46,8 @@ struct RayResult
   std::array<float, 4> RGBA; ///< premultiplied
   double FirstHitDepth;      ///< world distance of the first visible segment, +inf if none
   std::uint32_t Samples;     ///< sampling points placed along the ray
+  /// Gradients evaluated for the ray's shading (0 unshaded).
+  std::uint32_t GradientEvaluations = 0;
 };
 
 /**
@@ -80,6 +88,7 @@ private:
   VolumeScene<T> Scene;
   SampleList Package;
   RaySampler<T> Sampler;
+  std::unique_ptr<GradientShader<T>> Shader; // only when the scene needs gradients
 };
 
 template <typename T>

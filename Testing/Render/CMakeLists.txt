@@ -39,6 +39,7 @@ set(other_tests
   TestAdaptiveVolumeMapperProgress
   TestAdaptiveVolumeMapperIntermixedGeometry
   TestAdaptiveVolumeMapperImageReuse
+  TestAdaptiveVolumeMapperShading
   TestAdaptiveVolumeMapperHardCases
   TestAdaptiveVolumeMapperGeometry
   TestSceneFile)
