@@ -899,13 +899,28 @@ SceneDescription ReadSceneFile(const std::string& path)
     };
     points("opacity_points", tf.OpacityPoints, 0.0, 1.0);
     points("color_points", tf.ColorPoints, 0.0, 1.0);
-    for (const char* key :
-      { "shade", "ambient", "diffuse", "specular", "specular_power", "gradient_opacity_points" })
+    tf.Shade = tfr.Boolean("shade", false);
+    auto coefficient = [&tfr](const char* key, double fallback, double largest)
     {
-      if (tfr.Has(key))
+      const double v = tfr.Number(key, fallback);
+      if (!(v >= 0.0 && v <= largest))
       {
         tfr.Fail(tfr.Name(key),
-          "shading and gradient opacity are not supported yet by this renderer; remove the key");
+          "expected a number in [0, " + std::to_string(static_cast<int>(largest)) + "]");
+      }
+      return v;
+    };
+    tf.Ambient = coefficient("ambient", tf.Ambient, 1.0);
+    tf.Diffuse = coefficient("diffuse", tf.Diffuse, 1.0);
+    tf.Specular = coefficient("specular", tf.Specular, 1.0);
+    tf.SpecularPower = coefficient("specular_power", tf.SpecularPower, 128.0);
+    if (tfr.Has("gradient_opacity_points"))
+    {
+      points("gradient_opacity_points", tf.GradientOpacityPoints, 0.0, 1.0);
+      if (tf.GradientOpacityPoints.front()[0] < 0.0)
+      {
+        tfr.Fail(
+          tfr.Name("gradient_opacity_points") + "[0]", "gradient magnitudes cannot be negative");
       }
     }
     tfr.RejectUnknownKeys();
@@ -1096,7 +1111,21 @@ vtkSmartPointer<vtkVolumeProperty> MakeVolumeProperty(const TransferFunctionDesc
   property->SetScalarOpacity(opacity);
   property->SetScalarOpacityUnitDistance(tf.ScalarOpacityUnitDistance);
   property->SetInterpolationTypeToLinear();
-  property->ShadeOff();
+  property->SetShade(tf.Shade ? 1 : 0);
+  property->SetAmbient(tf.Ambient);
+  property->SetDiffuse(tf.Diffuse);
+  property->SetSpecular(tf.Specular);
+  property->SetSpecularPower(tf.SpecularPower);
+  if (!tf.GradientOpacityPoints.empty())
+  {
+    vtkNew<vtkPiecewiseFunction> gradientOpacity;
+    for (const auto& p : tf.GradientOpacityPoints)
+    {
+      gradientOpacity->AddPoint(p[0], p[1]);
+    }
+    gradientOpacity->ClampingOn();
+    property->SetGradientOpacity(gradientOpacity);
+  }
   return property;
 }
 

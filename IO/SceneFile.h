@@ -82,6 +82,23 @@ struct TransferFunctionDescription
   double ScalarOpacityUnitDistance = 1.0;
   std::vector<std::array<double, 2>> OpacityPoints; ///< (x, opacity), x increasing
   std::vector<std::array<double, 4>> ColorPoints;   ///< (x, r, g, b), x increasing
+  /// Lighting, vtkVolumeProperty's meaning and defaults (VTK 9.2): `shade`,
+  /// `ambient`, `diffuse`, `specular` (each in [0, 1]), `specular_power`
+  /// (in [0, 128], VTK's clamp). The lights are the renderer's: VTK's
+  /// headlight unless the application adds others.
+  bool Shade = false;
+  double Ambient = 0.1;
+  double Diffuse = 0.7;
+  double Specular = 0.2;
+  double SpecularPower = 10.0;
+  /// `gradient_opacity_points`: (gradient magnitude, factor), magnitudes
+  /// increasing, in scalar units per voxel (VTK's ray casters' unit: the
+  /// world gradient times the mean voxel spacing), factors in [0, 1].
+  /// Empty: no gradient opacity.
+  std::vector<std::array<double, 2>> GradientOpacityPoints;
+
+  /// Whether any sample needs its gradient.
+  bool NeedsGradients() const { return this->Shade || !this->GradientOpacityPoints.empty(); }
 };
 
 /// A whole scene file.
@@ -119,8 +136,8 @@ VTKADAPTIVEVOLUMEIO_EXPORT vtkSmartPointer<vtkImageData> ReadVolume(
 /// piece holds no cell (more pieces than slabs of cells).
 VTKADAPTIVEVOLUMEIO_EXPORT bool ZSlabPiece(const int whole[6], int piece, int pieces, int out[6]);
 
-/// A vtkVolumeProperty with the transfer functions (linear interpolation,
-/// no shading).
+/// A vtkVolumeProperty with the transfer functions (linear interpolation),
+/// the lighting and the gradient opacity (none when the scene has none).
 VTKADAPTIVEVOLUMEIO_EXPORT vtkSmartPointer<vtkVolumeProperty> MakeVolumeProperty(
   const TransferFunctionDescription& tf);
 

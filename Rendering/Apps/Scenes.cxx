@@ -11,6 +11,7 @@
 #include "vtkGPUVolumeRayCastMapper.h"
 #include "vtkImageData.h"
 #include "vtkImageReader2.h"
+#include "vtkLight.h"
 #include "vtkNew.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
@@ -248,6 +249,19 @@ Scene LoadSceneFile(const std::string& path, int piece, int pieces)
 //------------------------------------------------------------------------------
 void PlaceCamera(const Scene& scene, vtkRenderer* renderer)
 {
+  // The scene's light: a headlight, white in all three colours. VTK's
+  // automatic one has a black ambient colour, with which the ambient
+  // coefficient of a lit volume would do nothing for VTK's CPU ray caster
+  // and for ours (its GPU ray caster ignores the colour of a lone
+  // headlight); so every renderer of a scene sees the same light.
+  renderer->AutomaticLightCreationOff();
+  renderer->RemoveAllLights();
+  vtkNew<vtkLight> light;
+  light->SetLightTypeToHeadlight();
+  light->SetAmbientColor(1.0, 1.0, 1.0);
+  light->SetDiffuseColor(1.0, 1.0, 1.0);
+  light->SetSpecularColor(1.0, 1.0, 1.0);
+  renderer->AddLight(light);
   vtkCamera* camera = renderer->GetActiveCamera();
   if (scene.File)
   {

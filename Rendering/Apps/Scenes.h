@@ -61,7 +61,10 @@ Scene MakeMarschnerLobbScene(int points);
 Scene MakeScene(const std::string& name, const std::string& file, int size = 41);
 
 /// Resets the renderer's camera to look at the scene's volume from the
-/// scene's azimuth/elevation/zoom, or sets a scene file's camera.
+/// scene's azimuth/elevation/zoom, or sets a scene file's camera; and
+/// lights the scene with one headlight whose ambient, diffuse and specular
+/// colours are white (replacing the renderer's lights), so that a lit
+/// volume's Ambient acts alike in every mapper.
 void PlaceCamera(const Scene& scene, vtkRenderer* renderer);
 
 /// Sets vtkFixedPointVolumeRayCastMapper to sample exactly every `step`

@@ -255,7 +255,8 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
       shades.Skip();
       continue;
     }
-    double alpha = OpacityOf(length * tauBar);
+    const double opticalDepth = length * tauBar;
+    double alpha = OpacityOf(opticalDepth);
 
     // The four entries and their weights.
     const BilinearEntries w = LookupEntries(n, p0.X, pb.X);
@@ -292,7 +293,8 @@ bool CompositeFractional(const PreintegrationTable& table, const float* fixedSli
     // Chroma weight 0: all the interpolated entries are transparent.
     const double scale = sum[3] > 0.0f ? alpha / sum[3] : 0.0;
     double rgb[3] = { scale * sum[0], scale * sum[1], scale * sum[2] };
-    if (Shaded && !shades.Apply(frontDepth, back.depth, BackShadeWeight(alpha), rgb, alpha))
+    if (Shaded &&
+      !shades.Apply(frontDepth, back.depth, BackShadeWeightOf(opticalDepth, alpha), rgb, alpha))
     {
       continue;
     }

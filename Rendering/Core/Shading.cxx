@@ -92,14 +92,8 @@ double BackShadeWeight(double opacity)
   }
   // Optical depth a of the segment: the light from t is a e^(-a t) dt, so
   // the weight is the integral of t a e^(-a t) over that of a e^(-a t),
-  // 1/a - 1/(e^a - 1).
-  const double a = -std::log1p(-opacity);
-  if (a < 1e-4)
-  {
-    // The difference cancels; its series, 1/2 - a/12 + a^3/720 - ...
-    return 0.5 - a / 12.0;
-  }
-  return 1.0 / a - 1.0 / std::expm1(a);
+  // 1/a - 1/(e^a - 1), and e^a - 1 = opacity / (1 - opacity).
+  return BackShadeWeightOf(-std::log1p(-opacity), opacity);
 }
 
 template <typename T>
@@ -109,7 +103,32 @@ GradientShader<T>::GradientShader(const PatchView<T>& volume, const ShadingModel
   , GradientToWorld(InverseTranspose(model.IndexToWorld))
   , Halfway(model.Lights.size(), std::array<double, 3>{ 0.0, 0.0, 0.0 })
 {
+  const double p = model.SpecularPower;
+  if (p >= 0.0 && p <= 128.0 && p == std::floor(p))
+  {
+    this->IntegerPower = static_cast<int>(p);
+  }
 }
+
+namespace
+{
+// x^n by squaring (std::pow is a call of ~100 cycles, once per light and
+// sample): within a few ulps of it for n <= 128.
+double WholePower(double x, int n)
+{
+  double result = 1.0;
+  while (n > 0)
+  {
+    if (n & 1)
+    {
+      result *= x;
+    }
+    x *= x;
+    n >>= 1;
+  }
+  return result;
+}
+} // namespace
 
 template <typename T>
 void GradientShader<T>::BeginRay(const IndexRay& ray)
@@ -144,6 +163,41 @@ std::array<double, 3> GradientShader<T>::Gradient(const std::array<double, 3>& i
     const int i = std::min(static_cast<int>(x), n - 1);
     cell[a] = i;
     frac[a] = x - double(i);
+  }
+  // Inside the volume (every corner has both neighbours along each axis):
+  // the 32 points the 8 corners' central differences read, without the
+  // per-corner clamping below: the same interpolation, up to rounding
+  // (TestShading compares the two).
+  if (cell[0] >= 1 && cell[1] >= 1 && cell[2] >= 1 && cell[0] + 2 <= v.cells[0] &&
+    cell[1] + 2 <= v.cells[1] && cell[2] + 2 <= v.cells[2])
+  {
+    const std::ptrdiff_t sx = v.strides[0], sy = v.strides[1], sz = v.strides[2];
+    const T* p = v.values + cell[0] * sx + cell[1] * sy + cell[2] * sz;
+    const double fx = frac[0], fy = frac[1], fz = frac[2];
+    auto value = [p](std::ptrdiff_t offset) { return static_cast<double>(p[offset]); };
+    // The difference along axis s (stride) at the corners of the face
+    // spanned by strides u and v, interpolated bilinearly in (fu, fv), then
+    // linearly along s with fs.
+    auto axis =
+      [&](std::ptrdiff_t s, std::ptrdiff_t u, std::ptrdiff_t w, double fs, double fu, double fw)
+    {
+      double face[2][2];
+      for (int b = 0; b < 2; ++b)
+      {
+        for (int a = 0; a < 2; ++a)
+        {
+          const std::ptrdiff_t o = a * u + b * w;
+          const double d0 = value(o + s) - value(o - s);
+          const double d1 = value(o + 2 * s) - value(o);
+          face[b][a] = 0.5 * ((1.0 - fs) * d0 + fs * d1);
+        }
+      }
+      const double low = (1.0 - fu) * face[0][0] + fu * face[0][1];
+      const double high = (1.0 - fu) * face[1][0] + fu * face[1][1];
+      return (1.0 - fw) * low + fw * high;
+    };
+    return { axis(sx, sy, sz, fx, fy, fz), axis(sy, sx, sz, fy, fx, fz),
+      axis(sz, sx, sy, fz, fx, fy) };
   }
   auto at = [&v](const int q[3])
   {
@@ -245,7 +299,9 @@ SampleShade GradientShader<T>::Shade(double depth)
     const double nh = Dot(normal, this->Halfway[i]);
     if (nh > 0.001 && m.Specular != 0.0)
     {
-      const double s = m.Specular * std::pow(nh, m.SpecularPower);
+      const double s = m.Specular *
+        (this->IntegerPower >= 0 ? WholePower(nh, this->IntegerPower)
+                                 : std::pow(nh, m.SpecularPower));
       for (int c = 0; c < 3; ++c)
       {
         specular[c] += s * light.Specular[c];

@@ -141,6 +141,25 @@ public:
 /// segment, falling to 0 for an opaque one, whose light comes from its front.
 double BackShadeWeight(double opacity);
 
+/// The same from the segment's optical depth a and its opacity
+/// 1 - e^(-a), both known to the compositor: 1/a - (1 - opacity)/opacity,
+/// no logarithm or exponential (the series below a = 1e-2).
+inline double BackShadeWeightOf(double opticalDepth, double opacity)
+{
+  const double a = opticalDepth;
+  if (a < 1e-2)
+  {
+    // 1/2 - a/12 + a^3/720 - a^5/30240: the closed form cancels here.
+    const double a2 = a * a;
+    return 0.5 - a * (1.0 / 12.0 - a2 * (1.0 / 720.0 - a2 * (1.0 / 30240.0)));
+  }
+  if (!(opacity < 1.0)) // also an infinite depth
+  {
+    return 0.0;
+  }
+  return 1.0 / a - (1.0 - opacity) / opacity;
+}
+
 /**
  * @class GradientShader
  * @brief Shades the samples of rays through a volume (one per thread).
@@ -173,6 +192,7 @@ private:
   IndexRay Ray{};
   std::array<double, 3> View{ 0.0, 0.0, -1.0 }; // from the eye along the ray
   std::vector<std::array<double, 3>> Halfway;   // per light
+  int IntegerPower = -1;                        // SpecularPower when it is a whole number up to 128
   std::uint64_t Evaluations = 0;
 };
 

@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <stdexcept>
 #include <string>
@@ -110,6 +111,70 @@ struct TrilinearField
   }
 };
 
+/// The gradient of the point scalars (index units) at grid point q:
+/// central differences, one-sided on the faces.
+template <typename T>
+std::array<double, 3> PointGradient(const TrilinearField<T>& f, const std::array<int, 3>& q)
+{
+  std::array<double, 3> g{ 0.0, 0.0, 0.0 };
+  std::ptrdiff_t at = 0;
+  for (int a = 0; a < 3; ++a)
+  {
+    at += q[a] * f.Strides[a];
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    const int lo = std::max(q[a] - 1, 0), hi = std::min(q[a] + 1, f.Dims[a] - 1);
+    if (hi == lo)
+    {
+      continue;
+    }
+    const double vHi = f.Values[at + (hi - q[a]) * f.Strides[a]];
+    const double vLo = f.Values[at + (lo - q[a]) * f.Strides[a]];
+    g[a] = (vHi - vLo) / (hi - lo);
+  }
+  return g;
+}
+
+/// The grid points' gradients interpolated trilinearly at continuous index
+/// q (clamped to the grid), in index units.
+template <typename T>
+std::array<double, 3> InterpolatedGradient(
+  const TrilinearField<T>& f, const std::array<double, 3>& q)
+{
+  std::array<int, 3> cell;
+  std::array<double, 3> frac;
+  for (int a = 0; a < 3; ++a)
+  {
+    const double x = Clamp(q[a], 0.0, f.Dims[a] - 1.0);
+    cell[a] = std::min(static_cast<int>(x), f.Dims[a] - 2);
+    frac[a] = x - cell[a];
+  }
+  std::array<double, 3> g{ 0.0, 0.0, 0.0 };
+  for (int dz = 0; dz < 2; ++dz)
+  {
+    for (int dy = 0; dy < 2; ++dy)
+    {
+      for (int dx = 0; dx < 2; ++dx)
+      {
+        const double w = (dx ? frac[0] : 1.0 - frac[0]) * (dy ? frac[1] : 1.0 - frac[1]) *
+          (dz ? frac[2] : 1.0 - frac[2]);
+        if (w == 0.0)
+        {
+          continue;
+        }
+        const std::array<double, 3> p =
+          PointGradient(f, { cell[0] + dx, cell[1] + dy, cell[2] + dz });
+        for (int a = 0; a < 3; ++a)
+        {
+          g[a] += w * p[a];
+        }
+      }
+    }
+  }
+  return g;
+}
+
 /// The grid geometry of a volume: world position of the first stored point,
 /// spacing, number of points; checked to be what the model assumes.
 struct Geometry
@@ -156,8 +221,9 @@ Geometry GetGeometry(vtkImageData* volume)
 
 template <typename T>
 Image RenderTyped(const T* values, const Geometry& g, const TransferFunction& tf,
-  const PixelRays& rays, const RenderSettings& settings)
+  const PixelRays& rays, const RenderSettings& settings, const Lighting& light)
 {
+  const double meanSpacing = (g.Spacing[0] + g.Spacing[1] + g.Spacing[2]) / 3.0;
   const TrilinearField<T> field{ values, g.Dims,
     { 1, g.Dims[0], static_cast<std::ptrdiff_t>(g.Dims[0]) * g.Dims[1] } };
   Image image;
@@ -213,9 +279,70 @@ Image RenderTyped(const T* values, const Geometry& g, const TransferFunction& tf
           const double s = field(q);
           Emission e;
           e.Tau = tf.Extinction(s);
-          if (e.Tau > 0.0)
+          if (!(e.Tau > 0.0))
           {
-            e.Color = tf.Color(s);
+            return e;
+          }
+          e.Color = tf.Color(s);
+          if (!light.NeedsGradients())
+          {
+            return e;
+          }
+          std::array<double, 3> grad = InterpolatedGradient(field, q);
+          for (int a = 0; a < 3; ++a)
+          {
+            grad[a] /= g.Spacing[a];
+          }
+          const double magnitude =
+            std::sqrt(grad[0] * grad[0] + grad[1] * grad[1] + grad[2] * grad[2]);
+          if (!light.GradientOpacityPoints.empty())
+          {
+            const auto& points = light.GradientOpacityPoints;
+            const double m = magnitude * meanSpacing;
+            e.Tau *= Clamp(Interpolate(points, m, SegmentAfter(points, m), 1), 0.0, 1.0);
+          }
+          if (light.Shade)
+          {
+            double diffuse = light.Ambient, specular = 0.0;
+            if (magnitude > 0.0)
+            {
+              std::array<double, 3> n;
+              double nv = 0.0;
+              for (int a = 0; a < 3; ++a)
+              {
+                n[a] = -grad[a] / magnitude;
+                nv += n[a] * direction[a];
+              }
+              if (nv > 0.0)
+              {
+                for (double& c : n)
+                {
+                  c = -c;
+                }
+              }
+              std::array<double, 3> h;
+              double hh = 0.0, nl = 0.0;
+              for (int a = 0; a < 3; ++a)
+              {
+                h[a] = light.ToLight[a] - direction[a];
+                hh += h[a] * h[a];
+                nl += n[a] * light.ToLight[a];
+              }
+              if (nl > 0.0)
+              {
+                diffuse += light.Diffuse * nl;
+                const double nh =
+                  hh > 0.0 ? (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / std::sqrt(hh) : 0.0;
+                if (nh > 0.001)
+                {
+                  specular = light.Specular * std::pow(nh, light.SpecularPower);
+                }
+              }
+            }
+            for (double& c : e.Color)
+            {
+              c = c * diffuse + specular;
+            }
           }
           return e;
         };
@@ -363,8 +490,39 @@ bool ClipToBox(const std::array<double, 3>& origin, const std::array<double, 3>&
 }
 
 //------------------------------------------------------------------------------
+Lighting Lighting::FromScene(const apvScenes::TransferFunctionDescription& d, vtkCamera* camera)
+{
+  Lighting l;
+  l.Shade = d.Shade;
+  l.Ambient = d.Ambient;
+  l.Diffuse = d.Diffuse;
+  l.Specular = d.Specular;
+  l.SpecularPower = d.SpecularPower;
+  l.GradientOpacityPoints = d.GradientOpacityPoints;
+  double position[3], focal[3];
+  camera->GetPosition(position);
+  camera->GetFocalPoint(focal);
+  double norm = 0.0;
+  for (int a = 0; a < 3; ++a)
+  {
+    l.ToLight[a] = position[a] - focal[a];
+    norm += l.ToLight[a] * l.ToLight[a];
+  }
+  norm = std::sqrt(norm);
+  if (!(norm > 0.0))
+  {
+    throw std::invalid_argument("the camera's position equals its focal point: no headlight");
+  }
+  for (double& c : l.ToLight)
+  {
+    c /= norm;
+  }
+  return l;
+}
+
+//------------------------------------------------------------------------------
 Image Render(vtkImageData* volume, const TransferFunction& tf, vtkCamera* camera,
-  const RenderSettings& settings)
+  const RenderSettings& settings, const Lighting& lighting)
 {
   if (!(settings.Step > 0.0))
   {
@@ -387,7 +545,7 @@ Image Render(vtkImageData* volume, const TransferFunction& tf, vtkCamera* camera
   switch (scalars->GetDataType())
   {
     vtkTemplateMacro(image = RenderTyped(static_cast<const VTK_TT*>(scalars->GetVoidPointer(0)),
-                       geometry, tf, rays, settings));
+                       geometry, tf, rays, settings, lighting));
     default:
       throw std::invalid_argument(
         std::string("unsupported scalar type ") + scalars->GetDataTypeAsString());

@@ -19,6 +19,16 @@
  *   a slab of one unit distance lets 2^-20 through instead of nothing;
  * - I = integral c(s(t)) tau(s(t)) T(t) dt with T(t) = exp(-integral_0^t
  *   tau): premultiplied RGB, A = 1 - T(end), over black.
+ * - Lighting (Lighting below), vtkVolumeProperty's and
+ *   vtkFixedPointVolumeRayCastMapper's meaning: the gradient g is the
+ *   central difference at each grid point (one-sided on the faces), in
+ *   world units, interpolated trilinearly; the normal n = -g / |g|, turned
+ *   to the eye (two-sided lighting, VTK's default); one headlight, l the
+ *   direction from the focal point to the camera, h = (l - v) / |l - v| with
+ *   v the ray's direction. The emitted colour becomes c (Ka + Kd max(n.l,
+ *   0)) + Ks (n.h)^p (the specular part where n.l > 0 and n.h > 0.001;
+ *   ambient only where g = 0), and the gradient opacity G scales the
+ *   extinction: tau G(|g| times the mean spacing).
  */
 #ifndef apvReference_ReferenceRenderer_h
 #define apvReference_ReferenceRenderer_h
@@ -159,6 +169,25 @@ bool ClipToBox(const std::array<double, 3>& origin, const std::array<double, 3>&
   const std::array<double, 3>& lo, const std::array<double, 3>& hi, double tMin, double tMax,
   double& t0, double& t1);
 
+/// Lighting and gradient opacity (see the file comment); the default does
+/// neither.
+struct Lighting
+{
+  bool Shade = false;
+  double Ambient = 0.1;
+  double Diffuse = 0.7;
+  double Specular = 0.2;
+  double SpecularPower = 10.0;
+  std::array<double, 3> ToLight{ 0.0, 0.0, 1.0 }; ///< unit, towards the headlight
+  /// (magnitude per voxel, factor) points, increasing; empty: none.
+  std::vector<std::array<double, 2>> GradientOpacityPoints;
+
+  bool NeedsGradients() const { return this->Shade || !this->GradientOpacityPoints.empty(); }
+  /// The scene's lighting keys, lit by VTK's headlight of `camera`.
+  static Lighting FromScene(
+    const apvScenes::TransferFunctionDescription& description, vtkCamera* camera);
+};
+
 struct RenderSettings
 {
   int Width = 0;
@@ -183,7 +212,7 @@ struct Image
 /// matrix, fewer than 2 points along an axis or a non-positive spacing).
 /// Rows are handed out dynamically to `Threads` std::threads.
 Image Render(vtkImageData* volume, const TransferFunction& tf, vtkCamera* camera,
-  const RenderSettings& settings);
+  const RenderSettings& settings, const Lighting& lighting = {});
 
 /// RMS and maximum absolute difference of the RGB channels of two images
 /// of the same size (throws std::invalid_argument otherwise).

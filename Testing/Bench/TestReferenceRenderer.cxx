@@ -318,3 +318,51 @@ TEST(ReferenceRender, SmallSceneConvergesAsStepSquared)
 }
 
 } // namespace
+
+namespace
+{
+// A slab whose values fall with z (the camera looks down -z from above): its
+// normal, the negative gradient, faces the camera and the headlight.
+TEST(ReferenceLighting, AHeadlitSlabEmitsItsLitColour)
+{
+  const vtkSmartPointer<vtkImageData> volume =
+    SlabVolume(9, 4.0, [](double z) { return 100.0 - 10.0 * z; });
+  const TransferFunction tf(
+    { { 0.0, 0.3 }, { 200.0, 0.3 } }, { { 0.0, 0.2, 0.4, 0.8 }, { 200.0, 0.2, 0.4, 0.8 } }, 1.0);
+  vtkNew<vtkCamera> camera;
+  LookDown(camera);
+  RenderSettings settings;
+  settings.Width = settings.Height = 4;
+  settings.Step = 0.05;
+  settings.Threads = 1;
+  const Image plain = apvReference::Render(volume, tf, camera, settings);
+  apvScenes::TransferFunctionDescription d;
+  d.Shade = true;
+  d.Ambient = 0.1;
+  d.Diffuse = 0.6;
+  d.Specular = 0.25;
+  d.SpecularPower = 7.0;
+  const apvReference::Lighting lighting = apvReference::Lighting::FromScene(d, camera);
+  const Image lit = apvReference::Render(volume, tf, camera, settings, lighting);
+  // n.l = n.h = 1 everywhere: colour c (Ka + Kd) + Ks, the same opacity.
+  for (std::size_t p = 0; p < plain.RGBA.size() / 4; ++p)
+  {
+    const double a = plain.RGBA[4 * p + 3];
+    ASSERT_GT(a, 0.5);
+    EXPECT_DOUBLE_EQ(lit.RGBA[4 * p + 3], a);
+    for (int c = 0; c < 3; ++c)
+    {
+      EXPECT_NEAR(lit.RGBA[4 * p + c], plain.RGBA[4 * p + c] * 0.7 + 0.25 * a, 1e-12);
+    }
+  }
+  // Gradient opacity: |g| = 10 per voxel of 0.5 (z spacing; mean spacing
+  // 5/6), a factor of 1/4 on the extinction at 10 * 5/6 per mean voxel.
+  apvScenes::TransferFunctionDescription go;
+  go.GradientOpacityPoints = { { 0.0, 0.0 }, { 4.0 * 10.0 * 5.0 / 6.0, 1.0 } };
+  const Image faint = apvReference::Render(
+    volume, tf, camera, settings, apvReference::Lighting::FromScene(go, camera));
+  const double tau = -std::log(0.7), thickness = 4.0;
+  EXPECT_NEAR(faint.RGBA[3], 1.0 - std::exp(-0.25 * tau * thickness), 1e-9);
+  EXPECT_NEAR(plain.RGBA[3], 1.0 - std::exp(-tau * thickness), 1e-9);
+}
+} // namespace

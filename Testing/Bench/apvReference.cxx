@@ -146,6 +146,9 @@ int main(int argc, char* argv[])
       apvReference::TransferFunction::FromScene(scene.TransferFunction);
     vtkNew<vtkCamera> camera;
     apvScenes::ApplyCamera(scene.Camera, camera);
+    // Lit by the scenes' white headlight (apvScenes::PlaceCamera).
+    const apvReference::Lighting lighting =
+      apvReference::Lighting::FromScene(scene.TransferFunction, camera);
 
     double spacing[3];
     volume->GetSpacing(spacing);
@@ -176,7 +179,7 @@ int main(int argc, char* argv[])
     for (;; ++level, stepVoxels *= 0.5)
     {
       settings.Step = stepVoxels * minSpacing;
-      current = apvReference::Render(volume, tf, camera, settings);
+      current = apvReference::Render(volume, tf, camera, settings, lighting);
       nlohmann::json entry = { { "step_voxels", stepVoxels }, { "step_world", settings.Step },
         { "seconds", current.Seconds }, { "samples", current.Samples } };
       std::cout << "level-" << level << "-step-voxels: " << stepVoxels << "\n"

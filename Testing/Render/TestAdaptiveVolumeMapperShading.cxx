@@ -22,17 +22,18 @@ namespace
 using Mapper = vtkAdaptivePreintegratedVolumeMapper;
 
 // RMSE bounds on RGB in [0, 1], a little under twice what was measured
-// (2026-12-22, 200 x 200). Lighting the wrong way (normal or light
-// reversed, no specular) moves these images by 0.05 to 0.18 (lit against
-// unlit: 0.18 on Marschner-Lobb, 0.05 on the protein).
+// (2026-12-22, 200 x 200, the scenes' white headlight: apvScenes::
+// PlaceCamera). Lighting off or wrong moves these images by far more: lit
+// against unlit is 0.12 on Marschner-Lobb and 0.035 on the protein.
 struct Bounds
 {
   // Shaded, against fixed point at half a voxel. Fixed point looks up the
   // shade of each of a cell's 8 corners and interpolates the shades; we
-  // interpolate the gradient and shade that. On the Marschner-Lobb signal,
-  // whose normals turn within a voxel, the two differ most (measured
-  // 0.024; the GPU mapper, which shades per sample as we do, is 0.056 from
-  // ours and 0.073 from fixed point); on the protein they agree (0.0042).
+  // interpolate the gradient and shade that, as VTK's GPU ray caster does.
+  // On the Marschner-Lobb signal, whose normals turn within a voxel, the
+  // two differ most: ours is 0.024 from fixed point and 0.012 from the GPU
+  // mapper, fixed point 0.026 from the GPU mapper. On the protein all three
+  // agree to 0.005.
   double Shaded;
   // Gradient opacity, unshaded, against fixed point: it interpolates the
   // corners' gradient magnitudes, we take the interpolated gradient's
@@ -41,8 +42,6 @@ struct Bounds
   // 0.0053 on the protein, changed by 0.027).
   double GradientOpacity;
 };
-// Half a voxel against 1/8 voxel, shaded: the error of shading only the
-// segment ends (measured 0.0006 to 0.0022, uniform and adaptive).
 constexpr double MaximumRMSEAgainstFine = 0.005;
 
 apvScenes::Scene Shaded(
@@ -182,7 +181,7 @@ int TestAdaptiveVolumeMapperShading(int argc, char* argv[])
     check(rmseAdaptive <= bounds.Shaded, "shaded adaptive against fixed point");
     check(rmseFineUniform <= MaximumRMSEAgainstFine, "shaded uniform against 1/8 voxel");
     check(rmseFineAdaptive <= MaximumRMSEAgainstFine, "shaded adaptive against 1/8 voxel");
-    check(litVersusPlain > 0.03, "lighting changes the image");
+    check(litVersusPlain > 0.02, "lighting changes the image");
     check(unshaded.Gradients == 0, "no gradient is computed unshaded");
     check(uniform.Gradients > 0 && uniform.Gradients <= uniform.Samples,
       "at most one gradient per sample, shaded uniform");

@@ -10,9 +10,11 @@
 #include "vtkFloatArray.h"
 #include "vtkMetaImageWriter.h"
 #include "vtkNIFTIImageWriter.h"
+#include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
 #include "vtkShortArray.h"
 #include "vtkStructuredPointsWriter.h"
+#include "vtkVolumeProperty.h"
 #include "vtkXMLImageDataWriter.h"
 
 #include <zfp.h>
@@ -360,9 +362,47 @@ int TestSceneFile(int argc, char* argv[])
   ExpectError("not-json", "{\"volume\": ", { "bad-not-json.json", "JSON" }, temp);
   ExpectError(
     "typo", SceneText(raw + ", \"orign\": [0, 0, 0]}"), { "volume.orign", "unknown key" }, temp);
-  ExpectError("shade",
-    Replace(SceneText(raw + "}"), "\"opacity_points\"", "\"shade\": true, \"opacity_points\""),
-    { "transfer_function.shade", "not supported" }, temp);
+  // Lighting and gradient opacity: vtkVolumeProperty's meaning and
+  // defaults; bad values are named.
+  {
+    const std::string path = Write(temp + "/shaded.json",
+      Replace(SceneText(raw + "}"), "\"opacity_points\"",
+        "\"shade\": true, \"ambient\": 0.25, \"specular_power\": 40, "
+        "\"gradient_opacity_points\": [[0, 0], [20, 1]], \"opacity_points\""));
+    const apvScenes::SceneDescription shaded = apvScenes::ReadSceneFile(path);
+    const vtkSmartPointer<vtkVolumeProperty> p =
+      apvScenes::MakeVolumeProperty(shaded.TransferFunction);
+    Check(p->GetShade(0) == 1 && p->GetAmbient(0) == 0.25 && p->GetDiffuse(0) == 0.7 &&
+        p->GetSpecular(0) == 0.2 && p->GetSpecularPower(0) == 40.0,
+      "the lighting keys, and VTK's defaults for those missing");
+    Check(p->HasGradientOpacity(0) && p->GetGradientOpacity(0)->GetValue(10.0) == 0.5,
+      "the gradient opacity points");
+    const apvScenes::SceneDescription plain =
+      apvScenes::ReadSceneFile(Write(temp + "/plain.json", SceneText(raw + "}")));
+    const vtkSmartPointer<vtkVolumeProperty> q =
+      apvScenes::MakeVolumeProperty(plain.TransferFunction);
+    Check(
+      q->GetShade(0) == 0 && !q->HasGradientOpacity(0) && !plain.TransferFunction.NeedsGradients(),
+      "no lighting and no gradient opacity without the keys");
+  }
+  ExpectError("shade-type",
+    Replace(SceneText(raw + "}"), "\"opacity_points\"", "\"shade\": 1, \"opacity_points\""),
+    { "transfer_function.shade", "true or false" }, temp);
+  ExpectError("ambient-range",
+    Replace(SceneText(raw + "}"), "\"opacity_points\"", "\"ambient\": 2, \"opacity_points\""),
+    { "transfer_function.ambient", "[0, 1]" }, temp);
+  ExpectError("specular-power-range",
+    Replace(
+      SceneText(raw + "}"), "\"opacity_points\"", "\"specular_power\": 300, \"opacity_points\""),
+    { "transfer_function.specular_power", "[0, 128]" }, temp);
+  ExpectError("gradient-opacity-order",
+    Replace(SceneText(raw + "}"), "\"opacity_points\"",
+      "\"gradient_opacity_points\": [[5, 1], [1, 0]], \"opacity_points\""),
+    { "transfer_function.gradient_opacity_points[1]", "increase" }, temp);
+  ExpectError("gradient-opacity-negative",
+    Replace(SceneText(raw + "}"), "\"opacity_points\"",
+      "\"gradient_opacity_points\": [[-1, 0], [1, 1]], \"opacity_points\""),
+    { "transfer_function.gradient_opacity_points[0]", "negative" }, temp);
   ExpectError("decreasing-points",
     Replace(SceneText(raw + "}"), "[[0, 0], [300, 0.5]]", "[[300, 0], [0, 0.5]]"),
     { "transfer_function.opacity_points[1]", "increase" }, temp);

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <random>
 #include <vector>
 
 namespace
@@ -87,6 +88,61 @@ TEST(Shading, GradientIsTheInterpolatedCentralDifference)
   EXPECT_NEAR(shader.Gradient({ 5.0, 1.0, 1.0 })[0], 9.0, 1e-12);
   EXPECT_NEAR(shader.Gradient({ 0.5, 0.5, 0.5 })[0], 0.5 * (1.0 + 2.0), 1e-12);
   EXPECT_EQ(shader.Gradient({ 2.25, 0.5, 0.5 })[1], 0.0);
+}
+
+TEST(Shading, GradientInsideAndOnTheFacesIsTheSameInterpolation)
+{
+  // A random field: the shader's planned interior reads against the
+  // definition written out here, at random positions inside and near the
+  // faces.
+  const int n = 7;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const std::vector<double> v = Grid(n, n, n, [&](int, int, int) { return u(rng); });
+  auto at = [&](int i, int j, int k) { return v[i + n * (j + n * k)]; };
+  auto pointGradient = [&](int i, int j, int k)
+  {
+    const int q[3] = { i, j, k };
+    std::array<double, 3> g{};
+    for (int a = 0; a < 3; ++a)
+    {
+      int lo[3] = { i, j, k }, hi[3] = { i, j, k };
+      lo[a] = std::max(q[a] - 1, 0);
+      hi[a] = std::min(q[a] + 1, n - 1);
+      g[a] = (at(hi[0], hi[1], hi[2]) - at(lo[0], lo[1], lo[2])) / (hi[a] - lo[a]);
+    }
+    return g;
+  };
+  const ShadingModel model;
+  const GradientShader<double> shader(View(v, n, n, n), model);
+  std::uniform_real_distribution<double> position(0.0, n - 1.0);
+  for (int trial = 0; trial < 200; ++trial)
+  {
+    const std::array<double, 3> p = { position(rng), position(rng), position(rng) };
+    std::array<double, 3> expected{};
+    int c[3];
+    double f[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      c[a] = std::min(static_cast<int>(p[a]), n - 2);
+      f[a] = p[a] - c[a];
+    }
+    for (int corner = 0; corner < 8; ++corner)
+    {
+      const int dx = corner & 1, dy = (corner >> 1) & 1, dz = (corner >> 2) & 1;
+      const double w = (dx ? f[0] : 1 - f[0]) * (dy ? f[1] : 1 - f[1]) * (dz ? f[2] : 1 - f[2]);
+      const std::array<double, 3> g = pointGradient(c[0] + dx, c[1] + dy, c[2] + dz);
+      for (int a = 0; a < 3; ++a)
+      {
+        expected[a] += w * g[a];
+      }
+    }
+    const std::array<double, 3> actual = shader.Gradient(p);
+    for (int a = 0; a < 3; ++a)
+    {
+      EXPECT_NEAR(actual[a], expected[a], 1e-13) << p[0] << " " << p[1] << " " << p[2];
+    }
+  }
 }
 
 TEST(Shading, GradientIsInWorldUnitsThroughTheIndexToWorldMap)
@@ -184,8 +240,12 @@ TEST(Shading, BackShadeWeightIsTheWeightedMeanOfTheSegmentParameter)
 {
   EXPECT_EQ(apv::BackShadeWeight(0.0), 0.5);
   EXPECT_EQ(apv::BackShadeWeight(1.0), 0.0);
-  for (double alpha : { 1e-12, 1e-6, 1e-4, 0.01, 0.3, 0.9, 0.999999 })
+  EXPECT_EQ(apv::BackShadeWeightOf(std::numeric_limits<double>::infinity(), 1.0), 0.0);
+  for (double alpha : { 1e-12, 1e-6, 1e-4, 0.005, 0.00995, 0.01, 0.3, 0.9, 0.999999 })
   {
+    // From the optical depth, as the compositor calls it.
+    EXPECT_NEAR(
+      apv::BackShadeWeightOf(-std::log1p(-alpha), alpha), apv::BackShadeWeight(alpha), 1e-12);
     // Midpoint rule over the constant-extinction light a e^(-a t).
     const double a = -std::log1p(-alpha);
     const int n = 200000;
