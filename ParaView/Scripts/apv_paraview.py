@@ -128,6 +128,25 @@ def apply_transfer_function(display, array, tf):
     display.LookupTable = lut
     display.ScalarOpacityFunction = opacity
     display.ScalarOpacityUnitDistance = float(tf.get("scalar_opacity_unit_distance", 1.0))
+    apply_lighting(display, tf)
+
+
+def apply_lighting(display, tf):
+    """The scene's lighting keys (vtkVolumeProperty's meaning and VTK 9.2's
+    defaults, as the command line reads them). The view keeps ParaView's
+    own lights (its light kit), not the scene's white headlight: their
+    ambient colour is black, so `ambient` does nothing here, as with VTK's
+    mappers in ParaView. ParaView 5.11's volume representation has no
+    gradient opacity function, so a scene with one is refused by name."""
+    if "gradient_opacity_points" in tf:
+        raise SystemExit("transfer_function.gradient_opacity_points: ParaView 5.11's volume "
+                         "representation has no gradient opacity; render this scene with "
+                         "apvRenderVolume, or remove the key")
+    display.Shade = 1 if tf.get("shade", False) else 0
+    display.Ambient = float(tf.get("ambient", 0.1))
+    display.Diffuse = float(tf.get("diffuse", 0.7))
+    display.Specular = float(tf.get("specular", 0.2))
+    display.SpecularPower = float(tf.get("specular_power", 10.0))
 
 
 def apply_camera(view, camera):

@@ -154,6 +154,26 @@ check("Adaptive Preintegrated Volume: casting rays" in heard
       "ParaView's progress handler heard %s during a render, not the representation's "
       "ray casting" % heard)
 
+# Lighting through ParaView's own volume properties (Shade, Specular...):
+# the mapper lights the volume with the view's lights and counts its
+# gradients; unshaded it computes none.
+check(mapper.GetLastNumberOfGradientEvaluations() == 0,
+      "an unshaded render evaluated %d gradients" % mapper.GetLastNumberOfGradientEvaluations())
+unlit = image()
+display.Shade = 1
+display.Specular = 0.5
+pvs.Render(view)
+lit = image()
+gradients = mapper.GetLastNumberOfGradientEvaluations()
+check(0 < gradients <= mapper.GetLastNumberOfSamples(),
+      "a shaded render evaluated %d gradients for %d samples"
+      % (gradients, mapper.GetLastNumberOfSamples()))
+check(abs(lit - unlit).max() > 0.05, "Shade on did not change the image")
+display.Shade = 0
+pvs.Render(view)
+check(abs(image() - unlit).max() == 0.0 and mapper.GetLastNumberOfGradientEvaluations() == 0,
+      "Shade off again did not give the unshaded image back")
+
 print("still samples %d, interactive samples %d" % (still_samples, interactive_samples))
 if failures:
     raise SystemExit("\n".join(failures))
