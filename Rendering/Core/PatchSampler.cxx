@@ -955,6 +955,30 @@ public:
       this->TK = kInf;
     }
   }
+  /// A new run from the sample (t0, v0) before the patch it opens in (in a
+  /// skipped patch): its next samples are the multiples beyond t0, which
+  /// must itself be a multiple.
+  void BeginAt(double t0, double v0)
+  {
+    this->BeginRun();
+    this->Active = this->Resolves(t0);
+    this->K = FirstMultipleAbove(t0, this->Step);
+    this->TK = this->K * this->Step;
+    this->W.Put(t0, v0);
+    this->State = Valid;
+  }
+  /// The multiple the run would sample next (+inf when inactive).
+  double NextMultiple() const { return this->Active ? this->TK : kInf; }
+  /// Whether the run ends on a valid stretch (not in a gap).
+  bool EndsValid() const { return this->State == Valid; }
+  /// Ends the run at (t, v) beyond its last piece's exit, instead of the
+  /// exit (in the skipped patch after it).
+  void FinishAt(double t, double v)
+  {
+    this->W.Put(t, v);
+    this->State = None;
+    this->W.Flush();
+  }
   /// The next piece [tEnter, tExit] of the run. Past depths at which the
   /// step cannot resolve consecutive multiples (|t| / step >= 2^52), entry
   /// and exit only.
@@ -1207,7 +1231,8 @@ const SamplerCounters& RaySampler<T>::GetCounters() const
 }
 
 template <typename T>
-void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double tEnter, double tExit)
+void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double tEnter, double tExit,
+  const SkippedNeighbour& before)
 {
   Internals& s = *this->Impl;
   const PatchStatistics& stats = s.Patches.GetStatistics(index);
@@ -1216,7 +1241,20 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
   {
     if (s.Settings.Sampling == SamplingMethod::Uniform)
     {
-      s.Uniform.Begin(tEnter);
+      // The last multiple at or before the entry, in the skipped patch.
+      const double step = s.Settings.Step;
+      const double t0 = (FirstMultipleAbove(tEnter, step) - 1.0) * step;
+      if (before.Valid && step > 0.0 && std::isfinite(t0) && t0 >= before.TEnter && t0 < tEnter)
+      {
+        const RayAxes& r = s.Ray;
+        const double p[3] = { r.Origin[0] + t0 * r.Direction[0], r.Origin[1] + t0 * r.Direction[1],
+          r.Origin[2] + t0 * r.Direction[2] };
+        s.Uniform.BeginAt(t0, FieldAt(s.Volume, before.Box, p));
+      }
+      else
+      {
+        s.Uniform.Begin(tEnter);
+      }
     }
     else if (s.ErrorMode)
     {
@@ -1291,7 +1329,7 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
 }
 
 template <typename T>
-void RaySampler<T>::EndRun()
+void RaySampler<T>::EndRun(const SkippedNeighbour& after)
 {
   Internals& s = *this->Impl;
   if (!s.InRun)
@@ -1300,7 +1338,19 @@ void RaySampler<T>::EndRun()
   }
   if (s.Settings.Sampling == SamplingMethod::Uniform)
   {
-    s.Uniform.Finish();
+    // The first multiple at or after the exit, in the skipped patch.
+    const double t1 = s.Uniform.NextMultiple();
+    if (after.Valid && s.Uniform.EndsValid() && t1 > after.TEnter && t1 <= after.TExit)
+    {
+      const RayAxes& r = s.Ray;
+      const double p[3] = { r.Origin[0] + t1 * r.Direction[0], r.Origin[1] + t1 * r.Direction[1],
+        r.Origin[2] + t1 * r.Direction[2] };
+      s.Uniform.FinishAt(t1, FieldAt(s.Volume, after.Box, p));
+    }
+    else
+    {
+      s.Uniform.Finish();
+    }
   }
   else if (s.ErrorMode)
   {

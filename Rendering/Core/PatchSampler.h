@@ -156,6 +156,19 @@ struct SamplerCounters
   std::uint64_t LinearPatches = 0;
 };
 
+/// A fully transparent patch (skipped: not sampled) just before or after a
+/// run of visible ones, whose values are all finite: its box and the ray's
+/// piece [TEnter, TExit] in it. Uniform sampling reaches into it for the
+/// sample that sampling without skipping would have put there, so that
+/// skipping changes no sample of the run (RaySampler::SamplePatch, EndRun).
+struct SkippedNeighbour
+{
+  bool Valid = false;
+  PatchBox Box{};
+  double TEnter = 0.0;
+  double TExit = 0.0;
+};
+
 /**
  * @class RaySampler
  * @brief Samples rays patch by patch in runs of visible patches (see the
@@ -183,10 +196,16 @@ public:
   void BeginRay(const RayAxes& ray);
   /// Samples the ray's piece [tEnter, tExit] in patch `index` (`box`),
   /// which follows the previous one of the run, or opens a run (sampling
-  /// its entry) when none is open.
-  void SamplePatch(std::size_t index, const PatchBox& box, double tEnter, double tExit);
+  /// its entry) when none is open. Uniform sampling opens a run after a
+  /// skipped patch (`before`, valid) at the last multiple of the step
+  /// inside it instead of at the face, as sampling without skipping
+  /// would: the run's first segment is then the same.
+  void SamplePatch(std::size_t index, const PatchBox& box, double tEnter, double tExit,
+    const SkippedNeighbour& before = {});
   /// Closes the open run: samples its exit. Does nothing when none is open.
-  void EndRun();
+  /// Uniform sampling closes a run before a skipped patch (`after`, valid)
+  /// at the first multiple of the step inside it, for the same reason.
+  void EndRun(const SkippedNeighbour& after = {});
   bool InRun() const;
 
   const SamplerCounters& GetCounters() const;

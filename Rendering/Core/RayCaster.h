@@ -111,6 +111,9 @@ void RayCaster<T>::SampleRay(const IndexRay& ray, double tMin, double tMax, Emit
   };
   this->Package.clear();
   bool stop = false;
+  // The transparent patch just walked, if any and if its values are all
+  // finite: uniform sampling reaches into it (SkippedNeighbour).
+  SkippedNeighbour skipped;
   patches.Walk(axes, tMin, tMax,
     [&](std::size_t index, const PatchBox& box, double tEnter, double tExit)
     {
@@ -118,14 +121,19 @@ void RayCaster<T>::SampleRay(const IndexRay& ray, double tMin, double tMax, Emit
       {
         // A fully transparent patch: nothing to sample. It ends the run of
         // visible patches before it.
+        skipped.Valid = !patches.GetStatistics(index).NonFinite;
+        skipped.Box = box;
+        skipped.TEnter = tEnter;
+        skipped.TExit = tExit;
         if (this->Sampler.InRun())
         {
-          this->Sampler.EndRun();
+          this->Sampler.EndRun(skipped);
           stop = flush(true);
         }
         return !stop;
       }
-      this->Sampler.SamplePatch(index, box, tEnter, tExit);
+      this->Sampler.SamplePatch(index, box, tEnter, tExit, skipped);
+      skipped.Valid = false;
       stop = flush(false);
       return !stop;
     });

@@ -190,16 +190,30 @@ int TestAdaptiveVolumeMapperShading(int argc, char* argv[])
 
     // Empty-space skipping: 8-cell patches skip the transparent ones, one
     // patch over the whole volume skips nothing.
+    // Uniform sampling: skipping changes no sample (a run reaches into the
+    // skipped patch for the multiple of the step there), so the images
+    // agree to rounding (a sample on a patch face may interpolate in the
+    // cell on either side; measured: equal). Adaptive sampling places its samples per patch
+    // run, so its images differ by its own error; shading, which lights
+    // only the segment ends, shows that more (printed, not asserted).
     for (int method : { Mapper::UNIFORM_SAMPLING, Mapper::ADAPTIVE_SAMPLING })
     {
       const Ours whole = RenderOurs(lit, method, half, 4096);
       const Ours skipped = RenderOurs(lit, method, half, 8);
       const Ours wholePlain = RenderOurs(plain, method, half, 4096);
       const Ours skippedPlain = RenderOurs(plain, method, half, 8);
+      const double shadedDifference = MaximumDifference(whole.Result, skipped.Result);
+      const double plainDifference = MaximumDifference(wholePlain.Result, skippedPlain.Result);
+      const bool uniformSampling = method == Mapper::UNIFORM_SAMPLING;
       std::cout << base.Name << ": with and without empty-space skipping, largest difference: "
-                << (method == Mapper::UNIFORM_SAMPLING ? "uniform" : "adaptive") << " shaded "
-                << MaximumDifference(whole.Result, skipped.Result) << ", unshaded "
-                << MaximumDifference(wholePlain.Result, skippedPlain.Result) << "\n";
+                << (uniformSampling ? "uniform" : "adaptive") << " shaded " << shadedDifference
+                << ", unshaded " << plainDifference << "\n";
+      if (uniformSampling)
+      {
+        check(shadedDifference <= 1e-6 && plainDifference <= 1e-6,
+          "uniform sampling: the same image with and without empty-space skipping");
+        check(skipped.Samples < whole.Samples, "empty-space skipping skips samples");
+      }
     }
 
     // Gradient opacity, unshaded and shaded.

@@ -176,3 +176,48 @@ TEST(RayCaster, EarlyTerminationStopsSamplingFurtherPatches)
   EXPECT_LT(stopped.Samples, full.Samples / 4);
   EXPECT_NEAR(full.RGBA[3], 1.0, 1e-6);
 }
+
+TEST(RayCaster, UniformSamplingSkipsTransparentPatchesWithoutChangingTheImage)
+{
+  // Blobs of matter in transparent air: 4-cell patches skip the air, one
+  // patch over the whole volume skips nothing. A run opened or closed at a
+  // skipped patch starts or ends at the multiple of the step inside it, as
+  // without skipping, so both give the same image (to rounding: a sample
+  // on a patch face may interpolate in the cell on either side).
+  const apv::TransferFunctionTable tf = StepTF(0.5, 0.3, 2.0);
+  Volume volume = Constant({ 24, 24, 24 }, 0.0f);
+  for (int k = 0; k <= 24; ++k)
+  {
+    for (int j = 0; j <= 24; ++j)
+    {
+      for (int i = 0; i <= 24; ++i)
+      {
+        const double r1 = std::hypot(i - 6.0, j - 7.0, k - 5.0);
+        const double r2 = std::hypot(i - 16.0, j - 15.0, k - 17.0);
+        volume.Values[i + 25 * (j + 25 * k)] =
+          static_cast<float>(std::max(std::max(0.0, 1.0 - r1 / 5.0), 1.0 - r2 / 6.5));
+      }
+    }
+  }
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int differing = 0;
+  for (int trial = 0; trial < 300; ++trial)
+  {
+    // Rays from below through both blobs' neighbourhood, tilted at random.
+    const apv::IndexRay ray{ { 4.0 + 16.0 * u(rng), 4.0 + 16.0 * u(rng), -1.0 },
+      { 0.3 * (u(rng) - 0.5), 0.3 * (u(rng) - 0.5), 1.0 } };
+    const apv::RayResult skipped =
+      Trace(volume, tf, apv::SamplingMethod::Uniform, 2.0, 4, ray, 100.0);
+    const apv::RayResult whole =
+      Trace(volume, tf, apv::SamplingMethod::Uniform, 2.0, 64, ray, 100.0);
+    for (int c = 0; c < 4; ++c)
+    {
+      EXPECT_NEAR(skipped.RGBA[c], whole.RGBA[c], 1e-6) << "trial " << trial;
+    }
+    differing += skipped.RGBA[3] != whole.RGBA[3];
+    EXPECT_LE(skipped.Samples, whole.Samples);
+  }
+  // Most rays agree to the bit; those that do not, by rounding.
+  EXPECT_LT(differing, 30);
+}
