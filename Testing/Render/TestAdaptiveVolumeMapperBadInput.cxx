@@ -57,7 +57,35 @@ bool ExpectError(vtkImageData* image, const std::string& expected, int tableSize
     std::cerr << "expected an error containing '" << expected << "'\n";
     return false;
   }
-  std::cout << "ok: " << message << "\n";
+  // Nothing drawn: the window shows its black background only, and the
+  // mapper holds no image, or a transparent one.
+  const vtkSmartPointer<vtkImageData> shown = apvTest::Grab(view.Window);
+  vtkDataArray* pixels = shown->GetPointData()->GetScalars();
+  for (vtkIdType t = 0; t < pixels->GetNumberOfTuples(); ++t)
+  {
+    for (int c = 0; c < pixels->GetNumberOfComponents(); ++c)
+    {
+      if (pixels->GetComponent(t, c) != 0.0)
+      {
+        std::cerr << "'" << expected << "': the window shows pixel " << t << " drawn\n";
+        return false;
+      }
+    }
+  }
+  vtkNew<vtkImageData> result;
+  if (mapper->GetResultImage(result))
+  {
+    vtkDataArray* rgba = result->GetPointData()->GetArray("RGBA");
+    for (vtkIdType t = 0; rgba && t < rgba->GetNumberOfTuples(); ++t)
+    {
+      if (rgba->GetComponent(t, 3) != 0.0)
+      {
+        std::cerr << "'" << expected << "': the mapper's image has opacity at pixel " << t << "\n";
+        return false;
+      }
+    }
+  }
+  std::cout << "ok: " << message << " (nothing drawn)\n";
   return true;
 }
 }

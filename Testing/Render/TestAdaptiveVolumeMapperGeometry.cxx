@@ -9,6 +9,7 @@
 #include "vtkFloatArray.h"
 #include "vtkPointData.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -95,15 +96,23 @@ int TestAdaptiveVolumeMapperGeometry(int, char*[])
   {
     alpha += rgba->GetComponent(p, 3);
   }
+  // The window shows that image, pixel by pixel (over the black
+  // background: the premultiplied colour itself, to 8-bit rounding).
   vtkSmartPointer<vtkImageData> shown = apvTest::Grab(view.Window);
   const unsigned char* pixels = static_cast<unsigned char*>(shown->GetScalarPointer());
-  double lit = 0.0;
-  for (vtkIdType i = 0; i < 3 * shown->GetNumberOfPoints(); ++i)
+  double worst = 0.0;
+  const bool sameSize = shown->GetNumberOfPoints() == rgba->GetNumberOfTuples();
+  for (vtkIdType p = 0; sameSize && p < rgba->GetNumberOfTuples(); ++p)
   {
-    lit += pixels[i];
+    for (int c = 0; c < 3; ++c)
+    {
+      const double expected = std::min(1.0, std::max(0.0, double(rgba->GetComponent(p, c))));
+      worst = std::max(worst, std::abs(pixels[3 * p + c] / 255.0 - expected));
+    }
   }
-  std::cout << "eye inside, centre behind: image alpha sum " << alpha << ", window RGB sum " << lit
-            << "\n";
-  ok &= alpha > 1.0 && lit > 0.1 * alpha;
+  std::cout << "eye inside, centre behind: image alpha sum " << alpha
+            << ", largest difference between the window and the image " << worst * 255.0
+            << "/255\n";
+  ok &= alpha > 1.0 && sameSize && worst <= 1.0 / 255.0;
   return ok ? 0 : 1;
 }

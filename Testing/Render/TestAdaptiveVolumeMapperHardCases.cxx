@@ -13,9 +13,11 @@
 #include "vtkPointData.h"
 #include "vtkVolumeProperty.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <vector>
 
 namespace
 {
@@ -75,7 +77,7 @@ vtkSmartPointer<vtkVolumeProperty> MakeProperty(double scale, bool opaqueStep)
 /// Renders and checks the float image; returns the number of visible pixels
 /// or -1 when a value is not finite or outside [0, 1].
 int RenderAndCheck(const char* name, vtkImageData* field, vtkVolumeProperty* property,
-  void (*adjust)(vtkCamera*) = nullptr)
+  void (*adjust)(vtkCamera*) = nullptr, std::vector<float>* image = nullptr)
 {
   apvScenes::Scene scene;
   scene.Image = field;
@@ -95,6 +97,10 @@ int RenderAndCheck(const char* name, vtkImageData* field, vtkVolumeProperty* pro
     return -1;
   }
   auto* rgba = vtkFloatArray::SafeDownCast(result->GetPointData()->GetArray("RGBA"));
+  if (image)
+  {
+    image->assign(rgba->GetPointer(0), rgba->GetPointer(0) + 4 * rgba->GetNumberOfTuples());
+  }
   int visible = 0;
   for (vtkIdType p = 0; p < rgba->GetNumberOfTuples(); ++p)
   {
@@ -135,13 +141,37 @@ int TestAdaptiveVolumeMapperHardCases(int, char*[])
   ok &= opaque > 100;
   ok &=
     RenderAndCheck("constant field", MakeField(1.0, false, true), MakeProperty(1.0, false)) > 100;
-  // Looking exactly along a face: rays graze the boundary planes.
-  ok &= RenderAndCheck("grazing", MakeField(1.0, false, false), MakeProperty(1.0, false),
-          [](vtkCamera* camera)
-          {
-            camera->SetFocalPoint(0.0, 1.0, 1.0);
-            camera->SetPosition(0.0, 1.0, 6.0);
-            camera->SetViewUp(0.0, 1.0, 0.0);
-          }) >= 0;
+  // Looking exactly along a face: rays graze the boundary planes. The
+  // image must show the volume (3444 of 9216 pixels measured) and be what
+  // the same view a hair off the face gives: the rays on the plane are
+  // neither lost nor doubled (measured: the images differ by at most 6e-8, one
+  // float rounding).
+  std::vector<float> along, beside;
+  const int grazing = RenderAndCheck(
+    "grazing", MakeField(1.0, false, false), MakeProperty(1.0, false),
+    [](vtkCamera* camera)
+    {
+      camera->SetFocalPoint(0.0, 1.0, 1.0);
+      camera->SetPosition(0.0, 1.0, 6.0);
+      camera->SetViewUp(0.0, 1.0, 0.0);
+    },
+    &along);
+  const int off = RenderAndCheck(
+    "grazing, 1e-9 off the face", MakeField(1.0, false, false), MakeProperty(1.0, false),
+    [](vtkCamera* camera)
+    {
+      camera->SetFocalPoint(0.0, 1.0 - 1e-9, 1.0);
+      camera->SetPosition(0.0, 1.0 - 1e-9, 6.0);
+      camera->SetViewUp(0.0, 1.0, 0.0);
+    },
+    &beside);
+  ok &= grazing > 1000 && off > 1000 && along.size() == beside.size();
+  double largest = 0.0;
+  for (std::size_t k = 0; k < std::min(along.size(), beside.size()); ++k)
+  {
+    largest = std::max(largest, static_cast<double>(std::fabs(along[k] - beside[k])));
+  }
+  std::cout << "grazing against 1e-9 off the face: largest difference " << largest << "\n";
+  ok &= largest <= 5e-7;
   return ok ? 0 : 1;
 }

@@ -12,7 +12,9 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <limits>
+#include <map>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -320,12 +322,17 @@ TEST(DepthQuantizerSplit, ConstantSegmentChangesOnlyByRounding)
   }
 }
 
-// Not asserted beyond sanity: a linear ramp split into pieces, against the
-// quadrature of the unquantized ramp. The quantized lookup snaps every
-// piece's endpoints to entries, so its change measures endpoint
-// quantization; the fractional lookup keeps them and isolates the rest.
-TEST(DepthQuantizerSplit, ReportRampSplit)
+// A linear ramp split into pieces, against the quadrature of the
+// unquantized ramp. The quantized lookup snaps every piece's endpoints to
+// entries, so its error grows with the pieces (endpoint quantization,
+// once per piece); the fractional lookup keeps them, so splitting finely
+// converges to the exact integral. Measured at 1000 pieces (2026-12-22):
+// fractional 0.0026, 0.0009, 0.0023 on the three ramps; quantized 0.22,
+// 0.12, 0.13. Asserted: fractional within 0.005 of the quadrature, and at
+// most a fifth of the quantized error.
+TEST(DepthQuantizerSplit, FractionalLookupConvergesWhenARampIsSplit)
 {
+  std::map<std::string, std::vector<double>> finestError; // per variant, per ramp
   const apvtest::RawTF raw = apvtest::RandomTF(64, 5u, 1.0);
   const apv::TransferFunctionTable tf = apvtest::MakeTF(raw);
   const double norm = 100.0;
@@ -362,12 +369,24 @@ TEST(DepthQuantizerSplit, ReportRampSplit)
         {
           ASSERT_TRUE(std::isfinite(c));
         }
+        if (pieces == pieceCounts[std::size(pieceCounts) - 1])
+        {
+          finestError[v.Name].push_back(error);
+        }
       }
       std::printf("\n");
     }
     RecordProperty(std::string(v.Name) + "_ramp_split_max_change", std::to_string(worstChange));
     RecordProperty(
       std::string(v.Name) + "_ramp_max_error_vs_quadrature", std::to_string(worstError));
+  }
+  const std::vector<double>& fractional = finestError.at("improved-fractional");
+  const std::vector<double>& quantized = finestError.at("improved");
+  ASSERT_EQ(fractional.size(), std::size(ramps));
+  for (std::size_t r = 0; r < fractional.size(); ++r)
+  {
+    EXPECT_LE(fractional[r], 0.005) << "ramp " << r;
+    EXPECT_LE(fractional[r], 0.2 * quantized[r]) << "ramp " << r;
   }
 }
 

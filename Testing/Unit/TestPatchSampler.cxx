@@ -1411,11 +1411,15 @@ std::vector<IndexRay> RayBundle(int n, int pixels)
   return rays;
 }
 
-TEST(PatchSampler, MarschnerLobbSampleCounts)
+TEST(PatchSampler, MarschnerLobbSamplesKeepThePaperTolerances)
 {
   // fM = 6, alpha = 0.25 on [-1,1]^3 sampled at 41^3 points; default
   // tolerances: 4 voxels, 8 intervals, 1/64 of the field's range; the
-  // uniform baseline at 0.5 voxel. Reported, not asserted.
+  // uniform baseline at 0.5 voxel. Asserted on this hard signal: depths
+  // increase, and no interval between two adaptive samples is longer than
+  // the depth tolerance or changes the value by more than the range
+  // tolerance (monotone pieces are cut at steps of it). The counts are
+  // reported.
   const Grid<double> g = MarschnerLobbGrid(41);
   double lo, hi;
   ValueRange(g, lo, hi);
@@ -1448,6 +1452,10 @@ TEST(PatchSampler, MarschnerLobbSampleCounts)
             for (std::size_t i = 1; i < s.size(); ++i)
             {
               ASSERT_GT(s[i].depth, s[i - 1].depth);
+              ASSERT_LE(s[i].depth - s[i - 1].depth, tol.Depth * (1.0 + 1e-12));
+              ASSERT_LE(std::fabs(s[i].value - s[i - 1].value), tol.Range * (1.0 + 1e-9) + 1e-12)
+                << "samples " << i - 1 << ", " << i << " of a ray in patch " << pi << " " << pj
+                << " " << pk;
             }
             for (std::size_t i = 1; i + 1 < s.size(); ++i)
             {

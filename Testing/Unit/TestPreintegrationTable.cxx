@@ -427,7 +427,11 @@ TEST(PreintegrationTablePaper, MatchesLiteralEq5)
 }
 
 // Not an assertion: how far the paper's Eq. 5 is from the exact integral.
-TEST(PreintegrationTablePaper, ReportDistanceToAccurate)
+// The paper's Eq. 5 against the accurate integral over a random transfer
+// function: reported (how far the paper's table is from the exact one),
+// and asserted where Eq. 5 is exact: a constant segment (i = j) is one
+// term of thickness L, the exact answer, so the diagonal entries agree.
+TEST(PreintegrationTablePaper, DistanceToAccurateAndExactDiagonal)
 {
   for (double norm : { 1.0, 20.0, 443.0 })
   {
@@ -438,12 +442,20 @@ TEST(PreintegrationTablePaper, ReportDistanceToAccurate)
     accurate.SetStoreEntries(true); // GetEntry/GetSlice
     paper.Build(tf, Settings(PreintegrationMode::PaperEq5, norm), 0);
     accurate.Build(tf, Settings(PreintegrationMode::Accurate, norm), 0);
-    double maxDiff = 0.0, sumDiff = 0.0, maxAlpha = 0.0, sumAlpha = 0.0;
+    double maxDiff = 0.0, sumDiff = 0.0, maxAlpha = 0.0, sumAlpha = 0.0, maxDiagonal = 0.0;
     std::size_t count = 0;
     for (int r = 0; r < paper.GetNumberOfSlices(); ++r)
     {
       const float* a = paper.GetSlice(r);
       const float* b = accurate.GetSlice(r);
+      for (int i = 0; i < 256; ++i)
+      {
+        for (int c = 0; c < 4; ++c)
+        {
+          const int k = 4 * (i * 256 + i) + c;
+          maxDiagonal = std::max(maxDiagonal, std::fabs(static_cast<double>(a[k]) - b[k]));
+        }
+      }
       for (int k = 0; k < 256 * 256 * 4; ++k)
       {
         const double diff = std::fabs(static_cast<double>(a[k]) - b[k]);
@@ -465,7 +477,12 @@ TEST(PreintegrationTablePaper, ReportDistanceToAccurate)
     std::printf("[ paper vs accurate ] random TF n=256, normalisation %g: all channels max %.4f "
                 "mean %.5f; opacity max %.4f mean %.5f\n",
       norm, maxDiff, sumDiff / (4.0 * count), maxAlpha, sumAlpha / count);
-    EXPECT_TRUE(std::isfinite(maxDiff));
+    std::printf("[ paper vs accurate ] normalisation %g: largest diagonal difference %.3g\n", norm,
+      maxDiagonal);
+    // Both are stored as floats; the accurate entries are about 1e-6 from a
+    // fine quadrature.
+    EXPECT_LE(maxDiagonal, 1e-5) << "normalisation " << norm;
+    EXPECT_GT(maxAlpha, 0.01) << "the paper's off-diagonal entries are not the accurate ones";
   }
 }
 
