@@ -158,7 +158,7 @@ apv::ShadingModel ShadingOf(
     const double norm = vtkMath::Norm(direction);
     if (!(norm > 0.0) || !std::isfinite(norm))
     {
-      continue; // no direction: VTK's ray casters skip it too (a NaN direction)
+      continue; // no direction to light from (VTK's CPU ray caster would divide by 0)
     }
     apv::DirectionalLight d;
     const double intensity = light->GetIntensity();
