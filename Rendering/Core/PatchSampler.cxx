@@ -967,6 +967,18 @@ public:
     this->W.Put(t0, v0);
     this->State = Valid;
   }
+  /// The last multiple of the step at or before t, in t0; false where the
+  /// step cannot resolve consecutive multiples (FirstMultipleAbove would
+  /// not end there).
+  bool MultipleAtOrBefore(double t, double& t0) const
+  {
+    if (!this->Resolves(t))
+    {
+      return false;
+    }
+    t0 = (FirstMultipleAbove(t, this->Step) - 1.0) * this->Step;
+    return true;
+  }
   /// The multiple the run would sample next (+inf when inactive).
   double NextMultiple() const { return this->Active ? this->TK : kInf; }
   /// Whether the run ends on a valid stretch (not in a gap).
@@ -1242,9 +1254,9 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
     if (s.Settings.Sampling == SamplingMethod::Uniform)
     {
       // The last multiple at or before the entry, in the skipped patch.
-      const double step = s.Settings.Step;
-      const double t0 = (FirstMultipleAbove(tEnter, step) - 1.0) * step;
-      if (before.Valid && step > 0.0 && std::isfinite(t0) && t0 >= before.TEnter && t0 < tEnter)
+      double t0 = 0.0;
+      if (before.Valid && s.Uniform.MultipleAtOrBefore(tEnter, t0) && t0 >= before.TEnter &&
+        t0 < tEnter)
       {
         const RayAxes& r = s.Ray;
         const double p[3] = { r.Origin[0] + t0 * r.Direction[0], r.Origin[1] + t0 * r.Direction[1],

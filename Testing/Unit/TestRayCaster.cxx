@@ -221,3 +221,38 @@ TEST(RayCaster, UniformSamplingSkipsTransparentPatchesWithoutChangingTheImage)
   // Most rays agree to the bit; those that do not, by rounding.
   EXPECT_LT(differing, 30);
 }
+
+TEST(RayCaster, AStepTooFineForTheDepthsEndsAfterASkippedPatch)
+{
+  // Depths around 1e5 with a step of 1e-12: consecutive multiples cannot be
+  // told apart (1e17 steps), so uniform sampling takes the entry and exit
+  // only; opening a run after a skipped patch must not look for the
+  // multiple before the entry there (that search would never end).
+  const apv::TransferFunctionTable tf = StepTF(0.5, 0.3, 2.0);
+  Volume volume = Constant({ 16, 16, 16 }, 0.1f);
+  for (int k = 8; k <= 16; ++k)
+  {
+    for (int p = 0; p < 17 * 17; ++p)
+    {
+      volume.Values[p + 17 * 17 * k] = 0.9f;
+    }
+  }
+  apv::PatchGrid patches(volume.Cells, 4);
+  patches.ComputeStatistics(volume.View());
+  patches.ComputeVisibility([&](double lo, double hi) { return tf.RangeHasOpacity(lo, hi); });
+  apv::PreintegrationSettings settings;
+  settings.NormalisationLength = 100.0;
+  apv::PreintegrationTable table;
+  table.Build(tf, settings, 1);
+  const apv::Compositor compositor(table);
+  apv::RaySettings raySettings;
+  raySettings.Sampling = apv::SamplingMethod::Uniform;
+  raySettings.Step = 1e-12;
+  const apv::VolumeScene<float> scene{ volume.View(), &patches, &compositor, raySettings };
+  apv::RayCaster<float> caster(scene);
+  const apv::IndexRay ray{ { 5.3, 6.1, -1e5 }, { 0.0, 0.0, 1.0 } };
+  const apv::RayResult r = caster.Trace(ray, 0.0, 2e5);
+  EXPECT_GT(r.RGBA[3], 0.5f);
+  EXPECT_LE(r.RGBA[3], 1.0f);
+  EXPECT_LT(r.Samples, 10u);
+}
