@@ -43,7 +43,7 @@ Volume Constant(std::array<int, 3> cells, float value)
 
 apv::RayResult Trace(const Volume& volume, const apv::TransferFunctionTable& tf,
   apv::SamplingMethod method, double termination, int patchSize, const apv::IndexRay& ray,
-  double length, apv::AdaptiveTolerances tolerances = { 4.0, 8, 1.0 / 64 })
+  double length, apv::AdaptiveTolerances tolerances = { 4.0, 8, 1.0 / 64 }, double step = 0.5)
 {
   apv::PatchGrid patches(volume.Cells, patchSize);
   patches.ComputeStatistics(volume.View());
@@ -57,7 +57,7 @@ apv::RayResult Trace(const Volume& volume, const apv::TransferFunctionTable& tf,
   const apv::Compositor compositor(table, compositing);
   apv::RaySettings raySettings;
   raySettings.Sampling = method;
-  raySettings.Step = 0.5;
+  raySettings.Step = step;
   raySettings.Tolerances = tolerances;
   const apv::VolumeScene<float> scene{ volume.View(), &patches, &compositor, raySettings };
   apv::RayCaster<float> caster(scene);
@@ -237,21 +237,9 @@ TEST(RayCaster, AStepTooFineForTheDepthsEndsAfterASkippedPatch)
       volume.Values[p + 17 * 17 * k] = 0.9f;
     }
   }
-  apv::PatchGrid patches(volume.Cells, 4);
-  patches.ComputeStatistics(volume.View());
-  patches.ComputeVisibility([&](double lo, double hi) { return tf.RangeHasOpacity(lo, hi); });
-  apv::PreintegrationSettings settings;
-  settings.NormalisationLength = 100.0;
-  apv::PreintegrationTable table;
-  table.Build(tf, settings, 1);
-  const apv::Compositor compositor(table);
-  apv::RaySettings raySettings;
-  raySettings.Sampling = apv::SamplingMethod::Uniform;
-  raySettings.Step = 1e-12;
-  const apv::VolumeScene<float> scene{ volume.View(), &patches, &compositor, raySettings };
-  apv::RayCaster<float> caster(scene);
   const apv::IndexRay ray{ { 5.3, 6.1, -1e5 }, { 0.0, 0.0, 1.0 } };
-  const apv::RayResult r = caster.Trace(ray, 0.0, 2e5);
+  const apv::RayResult r =
+    Trace(volume, tf, apv::SamplingMethod::Uniform, 2.0, 4, ray, 2e5, { 4.0, 8, 1.0 / 64 }, 1e-12);
   EXPECT_GT(r.RGBA[3], 0.5f);
   EXPECT_LE(r.RGBA[3], 1.0f);
   EXPECT_LT(r.Samples, 10u);
