@@ -77,22 +77,26 @@ double MinimumSpacing(const apvScenes::Scene& scene)
   return std::min(spacing[0], std::min(spacing[1], spacing[2]));
 }
 
+// The window's image of the scene through one of VTK's mappers.
+vtkSmartPointer<vtkImageData> RenderVTK(const apvScenes::Scene& scene, vtkVolumeMapper* mapper)
+{
+  apvTest::SceneWindow view(scene, mapper, 200, 200);
+  view.Window->Render();
+  return apvTest::Grab(view.Window);
+}
+
 vtkSmartPointer<vtkImageData> RenderFixedPoint(const apvScenes::Scene& scene, double step)
 {
   vtkNew<vtkFixedPointVolumeRayCastMapper> reference;
   apvScenes::ConfigureFixedPoint(reference, step);
-  apvTest::SceneWindow view(scene, reference, 200, 200);
-  view.Window->Render();
-  return apvTest::Grab(view.Window);
+  return RenderVTK(scene, reference);
 }
 
 vtkSmartPointer<vtkImageData> RenderGPU(const apvScenes::Scene& scene, double step)
 {
   vtkNew<vtkGPUVolumeRayCastMapper> gpu;
   apvScenes::ConfigureGPU(gpu, step);
-  apvTest::SceneWindow view(scene, gpu, 200, 200);
-  view.Window->Render();
-  return apvTest::Grab(view.Window);
+  return RenderVTK(scene, gpu);
 }
 
 struct Ours
