@@ -318,6 +318,7 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , LastNumberOfCellVisits(0)
   , LastNumberOfPatchVisits(0)
   , LastNumberOfLinearPatchVisits(0)
+  , LastNumberOfSteppedPatchVisits(0)
   , LastNumberOfGradientEvaluations(0)
   , LastRenderSeconds(0.0)
   , LastTableBuildSeconds(0.0)
@@ -750,6 +751,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     this->LastNumberOfCellVisits = 0;
     this->LastNumberOfPatchVisits = 0;
     this->LastNumberOfLinearPatchVisits = 0;
+    this->LastNumberOfSteppedPatchVisits = 0;
     this->LastNumberOfGradientEvaluations = 0;
   };
   this->LastImageReused = false;
@@ -949,6 +951,8 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
         this->LastNumberOfPatchVisits += static_cast<vtkIdType>(caster->GetCounters().Patches);
         this->LastNumberOfLinearPatchVisits +=
           static_cast<vtkIdType>(caster->GetCounters().LinearPatches);
+        this->LastNumberOfSteppedPatchVisits +=
+          static_cast<vtkIdType>(caster->GetCounters().SteppedPatches);
       }
     }
   };
@@ -981,6 +985,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
   this->LastNumberOfCellVisits = 0;
   this->LastNumberOfPatchVisits = 0;
   this->LastNumberOfLinearPatchVisits = 0;
+  this->LastNumberOfSteppedPatchVisits = 0;
   this->LastNumberOfGradientEvaluations = 0;
   this->TimedFrame(ren, vol,
     [&]()

@@ -342,11 +342,13 @@ public:
   /// Sampling points placed during the last render, over all rays.
   vtkGetMacro(LastNumberOfSamples, vtkIdType);
   /// Cells the samplers walked during the last render (pieces of rays in
-  /// one cell), visible patches sampled, and of those, the ones crossed as
-  /// one piece without a cell walk.
+  /// one cell), visible patches sampled, and of those, the ones crossed
+  /// without a cell walk: as one piece (linear), or in several steps from
+  /// sample to sample (stepped; the error-bounded adaptive sampler).
   vtkGetMacro(LastNumberOfCellVisits, vtkIdType);
   vtkGetMacro(LastNumberOfPatchVisits, vtkIdType);
   vtkGetMacro(LastNumberOfLinearPatchVisits, vtkIdType);
+  vtkGetMacro(LastNumberOfSteppedPatchVisits, vtkIdType);
   /// Gradients evaluated during the last render, for lighting and gradient
   /// opacity: 0 when the property shades nothing and has no gradient
   /// opacity (no gradient is computed then). Each sample that ends a
@@ -408,6 +410,7 @@ protected:
   vtkIdType LastNumberOfCellVisits;
   vtkIdType LastNumberOfPatchVisits;
   vtkIdType LastNumberOfLinearPatchVisits;
+  vtkIdType LastNumberOfSteppedPatchVisits;
   vtkIdType LastNumberOfGradientEvaluations;
   double LastRenderSeconds;
   double LastTableBuildSeconds;

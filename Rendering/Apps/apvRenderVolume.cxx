@@ -890,6 +890,7 @@ int main(int argc, char* argv[])
       std::cout << "cells-visited: " << ours->GetLastNumberOfCellVisits() << "\n";
       std::cout << "patches-visited: " << ours->GetLastNumberOfPatchVisits() << "\n";
       std::cout << "linear-patches: " << ours->GetLastNumberOfLinearPatchVisits() << "\n";
+      std::cout << "stepped-patches: " << ours->GetLastNumberOfSteppedPatchVisits() << "\n";
       std::cout << "cast-seconds-last: " << ours->GetLastRenderSeconds() << "\n";
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
       std::cout << "depth-slices: " << ours->GetDepthSlicesInUse() << "\n";

@@ -50,6 +50,84 @@ struct PatchStatistics
   /// residuals), so along any ray through the patch the field is within
   /// twice this of the chord between the ray's entry and exit values.
   double LinearResidual = std::numeric_limits<double>::infinity();
+  /// Per axis a, the range (largest minus smallest) of the differences
+  /// s(p + e_a) - s(p) over the patch's edges along a; +inf with a
+  /// non-finite value. Inside a cell the trilinear field's partial
+  /// derivative along a interpolates the cell's four such differences, so
+  /// anywhere in the patch it lies in their range: along a ray
+  /// p(t) = o + t d, ds/dt varies by at most sum_a |d_a| SlopeRange[a], and
+  /// a piece of length h departs from its chord by at most h / 4 times that
+  /// (PatchSampler's stepped patches).
+  std::array<double, 3> SlopeRange = { std::numeric_limits<double>::infinity(),
+    std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity() };
+  /// Per axis a, the largest |s(p + e_a) - 2 s(p) + s(p - e_a)| over the
+  /// patch's points inside it along a: across a face x_a = const inside the
+  /// patch, the partial derivative along a jumps by an interpolation of
+  /// these. Per pair of axes (xy, xz, yz), the largest |mixed difference|
+  /// over the patch's cell faces: inside a cell the second derivative along
+  /// a ray is 2 sum_{a<b} d_a d_b s_ab, s_ab an interpolation of these. +inf
+  /// with a non-finite value.
+  std::array<double, 3> Kink = { std::numeric_limits<double>::infinity(),
+    std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity() };
+  std::array<double, 3> Twist = { std::numeric_limits<double>::infinity(),
+    std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity() };
+};
+
+/**
+ * @brief How far the field along a ray departs from its chord over a piece
+ * of length h inside one patch, from the patch's statistics.
+ *
+ * The field minus the chord has zero mean slope over the piece, so it
+ * departs by at most h / 4 times the range of ds/dt over the piece
+ * (sum_a |d_a| SlopeRange[a] for the whole patch). That range is also at
+ * most the variation of ds/dt along the piece: inside cells
+ * |d2s/dt2| <= 2 sum_{a<b} |d_a d_b| Twist, and at each face x_a = const
+ * that the piece crosses (at most h |d_a| + 1 of them) ds/dt jumps by at
+ * most |d_a| Kink[a]. The first bound is linear in h, the second quadratic:
+ * the tighter serves. d is the ray's direction in index space per unit of
+ * t.
+ */
+class PatchChordBound
+{
+public:
+  PatchChordBound(const PatchStatistics& stats, const std::array<double, 3>& direction)
+  {
+    const double d[3] = { std::fabs(direction[0]), std::fabs(direction[1]),
+      std::fabs(direction[2]) };
+    this->Spread =
+      d[0] * stats.SlopeRange[0] + d[1] * stats.SlopeRange[1] + d[2] * stats.SlopeRange[2];
+    this->Curvature = 2.0 *
+        (d[0] * d[1] * stats.Twist[0] + d[0] * d[2] * stats.Twist[1] +
+          d[1] * d[2] * stats.Twist[2]) +
+      d[0] * d[0] * stats.Kink[0] + d[1] * d[1] * stats.Kink[1] + d[2] * d[2] * stats.Kink[2];
+    this->Jumps = d[0] * stats.Kink[0] + d[1] * stats.Kink[1] + d[2] * stats.Kink[2];
+  }
+
+  /// The bound for a piece of length h.
+  double operator()(double h) const
+  {
+    return 0.25 * h * std::min(this->Spread, h * this->Curvature + this->Jumps);
+  }
+
+  /// The fewest equal pieces of a length `len` whose bounds are at most
+  /// `deviation` (> 0); NaN or +inf when none are.
+  double Steps(double len, double deviation) const
+  {
+    // Spread: len / n * Spread / 4 <= deviation.
+    const double linear = std::ceil(0.25 * len * this->Spread / deviation);
+    // Variation: with h = len / n, h (h C + J) / 4 <= deviation; the
+    // positive root of C h^2 + J h - 4 deviation, written without the
+    // cancellation of -J + sqrt(...).
+    const double c = this->Curvature, j = this->Jumps;
+    const double h = 8.0 * deviation / (j + std::sqrt(j * j + 16.0 * c * deviation));
+    const double quadratic = std::ceil(len / h);
+    return quadratic < linear ? quadratic : linear;
+  }
+
+private:
+  double Spread;
+  double Curvature;
+  double Jumps;
 };
 
 class PatchGrid
@@ -219,20 +297,70 @@ private:
     const double gy = ny > 1 ? sy / (moment(ny) * nx * nz) : 0.0;
     const double gz = nz > 1 ? sz / (moment(nz) * nx * ny) : 0.0;
     double residual = 0.0;
+    const int n[3] = { nx, ny, nz };
+    double slopeLo[3] = { 0.0, 0.0, 0.0 }, slopeHi[3] = { 0.0, 0.0, 0.0 };
+    bool slopeSeen[3] = { false, false, false };
+    double kink[3] = { 0.0, 0.0, 0.0 }, twist[3] = { 0.0, 0.0, 0.0 };
     for (int z = 0; z < nz; ++z)
     {
       for (int y = 0; y < ny; ++y)
       {
         for (int x = 0; x < nx; ++x)
         {
+          const double v = at(x, y, z);
           const double fit = mean + gx * (x - cx) + gy * (y - cy) + gz * (z - cz);
-          residual = std::max(residual, std::fabs(at(x, y, z) - fit));
+          residual = std::max(residual, std::fabs(v - fit));
+          const int p[3] = { x, y, z };
+          for (int a = 0; a < 3; ++a)
+          {
+            if (p[a] + 1 < n[a])
+            {
+              const double d = (a == 0      ? at(x + 1, y, z)
+                                   : a == 1 ? at(x, y + 1, z)
+                                            : at(x, y, z + 1)) -
+                v;
+              slopeLo[a] = slopeSeen[a] ? std::min(slopeLo[a], d) : d;
+              slopeHi[a] = slopeSeen[a] ? std::max(slopeHi[a], d) : d;
+              slopeSeen[a] = true;
+              if (p[a] > 0)
+              {
+                const double back = v -
+                  (a == 0      ? at(x - 1, y, z)
+                      : a == 1 ? at(x, y - 1, z)
+                               : at(x, y, z - 1));
+                kink[a] = std::max(kink[a], std::fabs(d - back));
+              }
+            }
+          }
+          if (x + 1 < nx && y + 1 < ny)
+          {
+            twist[0] = std::max(
+              twist[0], std::fabs(at(x + 1, y + 1, z) - at(x + 1, y, z) - at(x, y + 1, z) + v));
+          }
+          if (x + 1 < nx && z + 1 < nz)
+          {
+            twist[1] = std::max(
+              twist[1], std::fabs(at(x + 1, y, z + 1) - at(x + 1, y, z) - at(x, y, z + 1) + v));
+          }
+          if (y + 1 < ny && z + 1 < nz)
+          {
+            twist[2] = std::max(
+              twist[2], std::fabs(at(x, y + 1, z + 1) - at(x, y + 1, z) - at(x, y, z + 1) + v));
+          }
         }
       }
     }
     // The fit's own rounding: a few ulps of the values' magnitude.
     const double magnitude = std::max(std::fabs(s.Minimum), std::fabs(s.Maximum));
-    s.LinearResidual = residual + 64.0 * std::numeric_limits<double>::epsilon() * magnitude;
+    const double rounding = 64.0 * std::numeric_limits<double>::epsilon() * magnitude;
+    s.LinearResidual = residual + rounding;
+    for (int a = 0; a < 3; ++a)
+    {
+      // An axis one point thick has no edges: no ray moves along it inside.
+      s.SlopeRange[a] = (slopeHi[a] - slopeLo[a]) + rounding;
+      s.Kink[a] = kink[a] + rounding;
+      s.Twist[a] = twist[a] + rounding;
+    }
     return s;
   }
 

@@ -36,6 +36,10 @@ constexpr int kMaxSubdivision = 64;
 /// subdivision may land, as a fraction of the value step between cuts.
 constexpr double kCutTolerance = 1e-3;
 
+/// The most steps a patch is crossed in without a cell walk (a bound for
+/// the conversion to int; a patch has far fewer cells along a ray).
+constexpr int kMaxPatchSteps = 1 << 20;
+
 /// The most intermediate points one error-bounded interval keeps (the
 /// deviation of each from the interval's chord is checked at every merge).
 constexpr int kMaxMergedPoints = 32;
@@ -502,19 +506,31 @@ public:
     this->MonotonePiece(c, ta, len, uPrev, qPrev, 1.0, qEnd, tb, dir, false);
   }
 
-  /// A whole patch crossed as one piece from the run's last point to tExit
-  /// (value vExit), its field within `deviation` of the chord, and the
-  /// transfer function's sensitivity over the patch's values `sensitivity`;
-  /// the run starts at (tEnter, vEnter) if it has not yet.
-  /// `field(t)`: the value at depth t; at tEnter it is read only when the
-  /// patch starts a stretch (inside one the entry is no sample).
+  /// The piece [tEnter, tExit] of a patch crossed in `steps` equal steps
+  /// without visiting its cells, the field on each step within `deviation`
+  /// of its chord, and the transfer function's sensitivity over the patch's
+  /// values `sensitivity`; the run starts at (tEnter, field(tEnter)) if it
+  /// has not yet. `field(t)`: the value at depth t; at tEnter it is read
+  /// only when the patch starts a stretch (inside one the entry is no
+  /// sample).
   template <typename Field>
-  void LinearPatch(
-    double tEnter, double tExit, const Field& field, double deviation, double sensitivity)
+  void SteppedPatch(double tEnter, double tExit, int steps, const Field& field, double deviation,
+    double sensitivity)
   {
     if (this->State != Valid)
     {
       this->StartRun(tEnter, field(tEnter));
+    }
+    const double len = tExit - tEnter;
+    double tPrev = tEnter;
+    for (int k = 1; k < steps; ++k)
+    {
+      const double t = tEnter + len * (static_cast<double>(k) / steps);
+      if (t > tPrev) // below the depth resolution otherwise
+      {
+        this->Piece(t, field(t), 0, false, deviation, sensitivity);
+        tPrev = t;
+      }
     }
     this->Piece(tExit, field(tExit), 0, false, deviation, sensitivity);
   }
@@ -1181,6 +1197,32 @@ void SampleUniform(const PatchView<T>& patch, const IndexRay& ray, double tMin, 
   b.Finish();
 }
 
+/// Error criterion: into how many equal steps the ray's piece [tEnter,
+/// tExit] of a patch without non-finite values can be cut, each composited
+/// as the chord between its ends, within the error bound and the depth
+/// tolerance; 0 when the cell walk would visit no more cells than that.
+/// A step departs from its chord by at most twice the patch's linear
+/// residual (wherever it lies in the patch), or by PatchChordBound, which
+/// falls with the step and so fixes the number of steps when the first
+/// does not pass.
+inline int PatchSteps(const PatchStatistics& stats, const PatchChordBound& bound, double tEnter,
+  double tExit, double sensitivity, const AdaptiveTolerances& tol, const RayAxes& r)
+{
+  const double len = tExit - tEnter;
+  // About the number of cells the walk visits: the faces it crosses, plus one.
+  const double cells =
+    1.0 + len * (std::fabs(r.Direction[0]) + std::fabs(r.Direction[1]) + std::fabs(r.Direction[2]));
+  const double limit = std::min(cells, static_cast<double>(kMaxPatchSteps));
+  double steps = std::max(1.0, std::ceil(len / tol.Depth));
+  if (!(2.0 * stats.LinearResidual * sensitivity <= tol.Error))
+  {
+    const double needed = bound.Steps(len, tol.Error / sensitivity);
+    steps = needed > steps ? needed : steps;
+    steps = needed == needed ? steps : kInf; // NaN (0 / 0): walk
+  }
+  return steps <= limit ? static_cast<int>(steps) : 0;
+}
+
 //------------------------------------------------------------------------------
 
 template <typename T>
@@ -1287,12 +1329,15 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
   {
     s.Error.SetPatchSensitivity(sensitivity);
   }
-  if (s.ErrorMode && !stats.NonFinite && tExit - tEnter <= s.Settings.Tolerances.Depth)
+  if (s.ErrorMode && !stats.NonFinite)
   {
-    const double deviation = 2.0 * stats.LinearResidual;
-    if (deviation * sensitivity <= s.Settings.Tolerances.Error)
+    const PatchChordBound bound(stats, s.Ray.Direction);
+    const int steps =
+      PatchSteps(stats, bound, tEnter, tExit, sensitivity, s.Settings.Tolerances, s.Ray);
+    if (steps > 0)
     {
-      // A nearly linear patch: one piece, its cells not visited.
+      // Fewer steps than the cells a walk would visit: cross the patch
+      // from sample to sample, its cells not visited.
       const RayAxes& r = s.Ray;
       auto at = [&](double t)
       {
@@ -1300,9 +1345,11 @@ void RaySampler<T>::SamplePatch(std::size_t index, const PatchBox& box, double t
           r.Origin[2] + t * r.Direction[2] };
         return FieldAt(s.Volume, box, p);
       };
-      s.Error.LinearPatch(tEnter, tExit, at, deviation, sensitivity);
+      const double h = (tExit - tEnter) / steps;
+      const double deviation = std::min(2.0 * stats.LinearResidual, bound(h));
+      s.Error.SteppedPatch(tEnter, tExit, steps, at, deviation, sensitivity);
       s.Error.Flush();
-      ++s.Counters.LinearPatches;
+      ++(steps == 1 ? s.Counters.LinearPatches : s.Counters.SteppedPatches);
       return;
     }
   }

@@ -65,17 +65,18 @@ enum class MergeCriterion
   /// kept samples is composited as the linear ramp between their values;
   /// the field departs from that chord by at most delta (bounded from the
   /// cubic's second derivative inside cells, from the intermediate points
-  /// across cells, and from PatchStatistics::LinearResidual over a whole
-  /// patch), so its optical depth and emission are off by at most
+  /// across cells, and over a patch from PatchStatistics::LinearResidual
+  /// and SlopeRange), so its optical depth and emission are off by at most
   /// Sensitivity(range) * delta per world unit
   /// (TransferFunctionTable::Sensitivity). An interval is merged while that
   /// bound stays within Error; a cell piece that exceeds it is cut into
   /// equal parts (the bound falls with the square of the part's length).
   /// Extremal points are kept only where the error needs them: where the
   /// transfer function is flat or transparent the field may wiggle at will.
-  /// A nearly linear patch is crossed as one piece, without visiting its
-  /// cells. Depth still bounds every interval; Number bounds the points
-  /// merged into one interval, and at most 32 are (each is checked against
+  /// A patch whose bounds let it be cut into fewer equal steps than the
+  /// cells the ray crosses in it is crossed from sample to sample, without
+  /// visiting its cells (one piece where it is nearly linear). Depth still bounds every interval;
+  /// Number bounds the points merged into one interval, and at most 32 are (each is checked against
   /// the interval's chord at every merge).
   ErrorBound
 };
@@ -151,9 +152,11 @@ struct SamplerCounters
 {
   /// Cell pieces visited by the cell walk.
   std::uint64_t Cells = 0;
-  /// Visible patches sampled, and of those, crossed as one piece.
+  /// Visible patches sampled, and of those, crossed without a cell walk:
+  /// as one piece, or from sample to sample in several equal steps.
   std::uint64_t Patches = 0;
   std::uint64_t LinearPatches = 0;
+  std::uint64_t SteppedPatches = 0;
 };
 
 /// A fully transparent patch (skipped: not sampled) just before or after a

@@ -226,6 +226,106 @@ TEST(PatchGrid, LinearResidualBoundsTheChordDeparture)
   EXPECT_TRUE(std::isinf(grid.GetStatistics(0).LinearResidual));
 }
 
+// PatchChordBound, from the statistics' slope ranges, kinks and twists,
+// bounds how far the trilinear field strays from the chord over any piece
+// of a ray inside the patch, for smooth and rough fields; it falls with
+// the piece's length (its point: short pieces of a smooth field get a
+// small bound), and Steps gives the fewest equal pieces within a deviation.
+TEST(PatchGrid, ChordBoundHoldsOnEveryPieceAndFallsWithItsLength)
+{
+  const std::array<int, 3> cells = { 8, 8, 8 };
+  std::mt19937_64 random(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int field = 0; field < 4; ++field)
+  {
+    std::vector<double> values(729);
+    for (int k = 0; k <= 8; ++k)
+      for (int j = 0; j <= 8; ++j)
+        for (int i = 0; i <= 8; ++i)
+        {
+          const double linear = 3.0 + 0.7 * i - 0.2 * j + 1.1 * k;
+          const double other = field == 0 ? 0.0
+            : field == 1                  ? 0.05 * (i - 4) * (j - 4) + 0.03 * (k - 4) * (k - 4)
+            : field == 2                  ? std::sin(0.4 * i) * std::cos(0.3 * j + 0.2 * k)
+                                          : unit(random);
+          values[i + 9 * (j + 9 * k)] = linear + other;
+        }
+    apv::PatchGrid grid(cells, 8);
+    grid.ComputeStatistics(apv::PatchView<double>{ values.data(), { 1, 9, 81 }, cells });
+    const apv::PatchStatistics& s = grid.GetStatistics(0);
+    auto trilinear = [&](const double p[3])
+    {
+      const int i = std::min(7, int(p[0])), j = std::min(7, int(p[1])), k = std::min(7, int(p[2]));
+      const double fx = p[0] - i, fy = p[1] - j, fz = p[2] - k;
+      auto v = [&](int a, int b, int c) { return values[(i + a) + 9 * ((j + b) + 9 * (k + c))]; };
+      const double e00 = v(0, 0, 0) + fx * (v(1, 0, 0) - v(0, 0, 0));
+      const double e10 = v(0, 1, 0) + fx * (v(1, 1, 0) - v(0, 1, 0));
+      const double e01 = v(0, 0, 1) + fx * (v(1, 0, 1) - v(0, 0, 1));
+      const double e11 = v(0, 1, 1) + fx * (v(1, 1, 1) - v(0, 1, 1));
+      const double f0 = e00 + fy * (e10 - e00), f1 = e01 + fy * (e11 - e01);
+      return f0 + fz * (f1 - f0);
+    };
+    double worstRatio = 0.0;
+    double shortBound = 0.0, longBound = 0.0;
+    for (int r = 0; r < 3000; ++r)
+    {
+      // A piece from a to b (index space), of ray length h: direction (b - a) / h.
+      const double scale = r % 3 == 0 ? 0.5 : r % 3 == 1 ? 2.0 : 8.0;
+      double a[3], b[3];
+      for (int c = 0; c < 3; ++c)
+      {
+        a[c] = 8.0 * unit(random);
+        b[c] = std::min(8.0, std::max(0.0, a[c] + scale * (2.0 * unit(random) - 1.0)));
+      }
+      const double h = 0.1 + 10.0 * unit(random);
+      const std::array<double, 3> d = { (b[0] - a[0]) / h, (b[1] - a[1]) / h, (b[2] - a[2]) / h };
+      const apv::PatchChordBound bound(s, d);
+      const double sa = trilinear(a), sb = trilinear(b);
+      double worst = 0.0;
+      for (int q = 1; q < 256; ++q)
+      {
+        const double u = q / 256.0;
+        const double p[3] = { a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]),
+          a[2] + u * (b[2] - a[2]) };
+        worst = std::max(worst, std::fabs(trilinear(p) - (sa + u * (sb - sa))));
+      }
+      const double limit = bound(h);
+      ASSERT_LE(worst, limit * (1.0 + 1e-12) + 1e-12) << "field " << field << " piece " << r;
+      if (limit > 0.0)
+      {
+        worstRatio = std::max(worstRatio, worst / limit);
+      }
+      (scale == 0.5 ? shortBound : scale == 8.0 ? longBound : worst) += limit;
+    }
+    if (field == 0)
+    {
+      EXPECT_LT(shortBound + longBound, 1e-9) << "a linear field departs nowhere";
+      continue;
+    }
+    // Not vacuous: some piece comes within a factor 4 of its bound.
+    EXPECT_GT(worstRatio, 0.25) << "field " << field;
+    if (field < 3)
+    {
+      // A smooth field: pieces 16 times shorter get a bound at least 30
+      // times smaller (100 and more for these fields; linear would be 16).
+      EXPECT_GT(longBound, 30.0 * shortBound) << "field " << field;
+    }
+    // Steps: the fewest equal pieces within a deviation.
+    const apv::PatchChordBound bound(s, { 0.6, -0.5, 0.3 });
+    for (double deviation : { 1e-4, 1e-2, 0.3 })
+    {
+      const double len = 9.0;
+      const double n = bound.Steps(len, deviation);
+      ASSERT_GE(n, 1.0);
+      EXPECT_LE(bound(len / n), deviation * (1.0 + 1e-12)) << "field " << field;
+      if (n > 1.0)
+      {
+        EXPECT_GT(bound(len / (n - 1.0)), deviation) << "field " << field;
+      }
+    }
+  }
+}
+
 TEST(PatchGrid, RangesIgnoreNonFiniteValuesAndMarkVisibility)
 {
   const std::array<int, 3> cells = { 4, 4, 4 };

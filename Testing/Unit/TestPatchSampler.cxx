@@ -1725,3 +1725,63 @@ TEST(RaySampler, LinearPatchesAreCrossedWhole)
   // needs nothing in between.
   EXPECT_LE(s.size(), counters.Patches + 1);
 }
+
+// Patches crossed from sample to sample (their cells not walked) keep the
+// error criterion's bound: between two kept samples the field departs from
+// their chord by at most Error / Sensitivity, the sensitivity over the
+// field's values between them (which the patches' sensitivities bound).
+// Not vacuous: at the loosest error most patches are stepped (at the
+// tighter ones this field's curvature asks for the cell walk, which the
+// same check covers), and the bound is approached.
+TEST(RaySampler, SteppedPatchesKeepTheErrorBound)
+{
+  const Grid<double> g = SmoothGrid({ 24, 24, 24 });
+  double lo, hi;
+  ValueRange(g, lo, hi);
+  const apv::TransferFunctionTable tf = BandTF(lo, hi);
+  for (double error : { 3e-1, 3e-2, 3e-3 })
+  {
+    apv::RaySettings settings;
+    settings.Tolerances = AdaptiveTolerances{ 4.0, 1000, kInf };
+    settings.Tolerances.TransferFunction = &tf;
+    settings.Tolerances.Criterion = apv::MergeCriterion::ErrorBound;
+    settings.Tolerances.Error = error;
+    RayMaker maker(87, g.Cells);
+    apv::SamplerCounters total;
+    long double worstRatio = 0;
+    for (int n = 0; n < 1500; ++n)
+    {
+      const RayCase rc = maker.Next(n % NumRayKinds);
+      apv::SamplerCounters counters;
+      const SampleList s = SampleRay(g, 8, settings, rc.Ray, rc.TMin, rc.TMax, &counters);
+      total.Cells += counters.Cells;
+      total.Patches += counters.Patches;
+      total.SteppedPatches += counters.SteppedPatches;
+      for (std::size_t i = 0; i + 1 < s.size(); ++i)
+      {
+        const long double a = s[i].depth, b = s[i + 1].depth;
+        long double worst = 0, vlo = s[i].value, vhi = s[i].value;
+        for (int k = 1; k <= 256; ++k)
+        {
+          const long double t = a + (b - a) * k / 256;
+          const long double v = RefAt(g, rc.Ray, t);
+          const long double chord = s[i].value + (s[i + 1].value - s[i].value) * (t - a) / (b - a);
+          worst = std::max(worst, std::fabs(v - chord));
+          vlo = std::min(vlo, v);
+          vhi = std::max(vhi, v);
+        }
+        const double sensitivity = tf.Sensitivity(double(vlo), double(vhi));
+        worstRatio = std::max(worstRatio, worst * sensitivity / error);
+      }
+      ASSERT_LE(worstRatio, 1.0 + 1e-9) << "error " << error << " ray " << n;
+    }
+    std::cout << "error " << error << ": " << total.SteppedPatches << " of " << total.Patches
+              << " patches stepped, " << total.Cells << " cells walked, worst departure / bound "
+              << static_cast<double>(worstRatio) << "\n";
+    if (error == 3e-1)
+    {
+      EXPECT_GT(total.SteppedPatches, total.Patches / 2);
+    }
+    EXPECT_GT(worstRatio, 0.05) << "error " << error;
+  }
+}
