@@ -116,10 +116,12 @@ OUR_FAMILIES = [f for f in FAMILIES if f not in ("fixedpoint", "gpu", "today")]
 
 # --today-build DIR: these configurations also run with DIR's renderer (the
 # code before this work), in the same interleaved rounds, so that "a third
-# of today's time" is a ratio measured side by side.
+# of today's time" is a ratio measured side by side (--today-label names
+# that code in the reports).
 TODAY_CONFIGURATIONS = [("today-uniform-1/2", "today", uniform("1/2")),
                         ("today-uniform-1/4", "today", uniform("1/4")),
-                        ("today-adaptive-default", "today", ["--sampling", "adaptive"])]
+                        ("today-adaptive-default", "today", ["--sampling", "adaptive"]),
+                        ("today-adaptive-error-1e-2", "today", adaptive("1e-2"))]
 
 # The headline's families: (label, families pooled into one Pareto front).
 HEADLINE_FAMILIES = [("uniform", ["uniform"]), ("adaptive", ["adaptive"]),
@@ -659,7 +661,7 @@ def scene_report(name, info, results, reference, head, fit, header, o, size):
     today = [r for r in results if r["family"] == "today" and finite(r["psnr"])]
     if today:
         ours = pareto([(r["seconds"], r["psnr"]) for r in results if r["family"] in OUR_FAMILIES])
-        lines += ["## Against the landed code before this work", "",
+        lines += [f"## Against {FAMILIES['today'][0].split(' (')[0]}", "",
                   "The same scene, image and threads, in the same interleaved rounds, with the renderer "
                   "built from the code before this work (`--today-build`). The last column is the time our "
                   "fastest configuration needs for the same PSNR, as a fraction of the old one.", "",
@@ -960,8 +962,12 @@ def main():
     p.add_argument("--quick", action="store_true", help="the CI smoke run (see above)")
     p.add_argument("--today-build", default="", help="a build of the code before this work: its "
                    "renderer also runs TODAY_CONFIGURATIONS, interleaved with the others")
+    p.add_argument("--today-label", default="", help="what --today-build was built from, for the "
+                   "reports (default: landed main before this study)")
     p.add_argument("--scaling", action="store_true", help="only the scaling figures (OUT/scaling.md, .png)")
     o = p.parse_args()
+    if o.today_label:
+        FAMILIES["today"] = (f"{o.today_label} (same scene, same run)",) + FAMILIES["today"][1:]
 
     command = shlex.join(["/usr/bin/python3", os.path.relpath(os.path.abspath(__file__), ROOT)] + sys.argv[1:])
     if not os.environ.get("DISPLAY"):
