@@ -12,7 +12,10 @@ endif()
 # useful on machines without ParaView and for fast iteration on the numerics.
 option(APV_CORE_ONLY "Build only the VTK-free numerical core and its tests" OFF)
 option(APV_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as errors" ON)
-option(APV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# APV_SANITIZE: ASAN (AddressSanitizer and UndefinedBehaviorSanitizer) or
+# TSAN (ThreadSanitizer); scripts/sanitize.sh builds and runs them.
+set(APV_SANITIZE "OFF" CACHE STRING "Sanitizers to build with: OFF, ASAN or TSAN")
+set_property(CACHE APV_SANITIZE PROPERTY STRINGS OFF ASAN TSAN)
 
 # Warnings for the project's own targets only (not for VTK's headers, which
 # come in as SYSTEM includes through their imported targets).
@@ -24,9 +27,17 @@ target_compile_options(apv_warnings INTERFACE -Wall -Wextra -Wshadow
 add_library(apv_core_warnings INTERFACE)
 target_link_libraries(apv_core_warnings INTERFACE apv_warnings)
 target_compile_options(apv_core_warnings INTERFACE -Wpedantic)
-if(APV_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+if(NOT APV_SANITIZE)
+  # OFF (or any false value): no sanitizer.
+elseif(APV_SANITIZE STREQUAL "ASAN" OR APV_SANITIZE STREQUAL "ON")
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+elseif(APV_SANITIZE STREQUAL "TSAN")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+else()
+  message(FATAL_ERROR "APV_SANITIZE=${APV_SANITIZE}: use OFF, ASAN or TSAN")
 endif()
 
 include(CTest)
