@@ -19,6 +19,34 @@ struct Visit
   double tExit;
 };
 
+// One patch of 8^3 cells: its 9^3 point values, point (i, j, k) at
+// i + 9 (j + 9 k), from f(i, j, k) called with i fastest.
+template <typename F>
+std::vector<double> PatchValues(F f)
+{
+  std::vector<double> values(729);
+  for (int k = 0; k <= 8; ++k)
+    for (int j = 0; j <= 8; ++j)
+      for (int i = 0; i <= 8; ++i)
+        values[i + 9 * (j + 9 * k)] = f(i, j, k);
+  return values;
+}
+
+// The trilinear interpolant of such values at (x, y, z) in [0, 8]^3,
+// computed independently of the production code.
+double PatchTrilinear(const std::vector<double>& values, double x, double y, double z)
+{
+  const int i = std::min(7, int(x)), j = std::min(7, int(y)), k = std::min(7, int(z));
+  const double fx = x - i, fy = y - j, fz = z - k;
+  auto v = [&](int a, int b, int c) { return values[(i + a) + 9 * ((j + b) + 9 * (k + c))]; };
+  const double e00 = v(0, 0, 0) + fx * (v(1, 0, 0) - v(0, 0, 0));
+  const double e10 = v(0, 1, 0) + fx * (v(1, 1, 0) - v(0, 1, 0));
+  const double e01 = v(0, 0, 1) + fx * (v(1, 0, 1) - v(0, 0, 1));
+  const double e11 = v(0, 1, 1) + fx * (v(1, 1, 1) - v(0, 1, 1));
+  const double f0 = e00 + fy * (e10 - e00), f1 = e01 + fy * (e11 - e01);
+  return f0 + fz * (f1 - f0);
+}
+
 // The ray's overlap with the box [0, cells], computed independently of the
 // production code: slabs in long double, dividing by the direction.
 bool ReferenceClip(
@@ -162,17 +190,13 @@ TEST(PatchGrid, LinearResidualBoundsTheChordDeparture)
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (int field = 0; field < 3; ++field)
   {
-    std::vector<double> values(729);
-    for (int k = 0; k <= 8; ++k)
-      for (int j = 0; j <= 8; ++j)
-        for (int i = 0; i <= 8; ++i)
-        {
-          const double linear = 3.0 + 0.7 * i - 0.2 * j + 1.1 * k;
-          const double bump = field == 0 ? 0.0
-            : field == 1                 ? 0.05 * (i - 4) * (j - 4)
-                                         : unit(random);
-          values[i + 9 * (j + 9 * k)] = linear + bump;
-        }
+    const std::vector<double> values = PatchValues(
+      [&](int i, int j, int k)
+      {
+        const double linear = 3.0 + 0.7 * i - 0.2 * j + 1.1 * k;
+        const double bump = field == 0 ? 0.0 : field == 1 ? 0.05 * (i - 4) * (j - 4) : unit(random);
+        return linear + bump;
+      });
     apv::PatchGrid grid(cells, 8);
     const apv::PatchView<double> view{ values.data(), { 1, 9, 81 }, cells };
     grid.ComputeStatistics(view);
@@ -182,18 +206,7 @@ TEST(PatchGrid, LinearResidualBoundsTheChordDeparture)
       EXPECT_LT(s.LinearResidual, 1e-12);
     }
     EXPECT_FALSE(s.NonFinite);
-    auto trilinear = [&](double x, double y, double z)
-    {
-      const int i = std::min(7, int(x)), j = std::min(7, int(y)), k = std::min(7, int(z));
-      const double fx = x - i, fy = y - j, fz = z - k;
-      auto v = [&](int a, int b, int c) { return values[(i + a) + 9 * ((j + b) + 9 * (k + c))]; };
-      const double e00 = v(0, 0, 0) + fx * (v(1, 0, 0) - v(0, 0, 0));
-      const double e10 = v(0, 1, 0) + fx * (v(1, 1, 0) - v(0, 1, 0));
-      const double e01 = v(0, 0, 1) + fx * (v(1, 0, 1) - v(0, 0, 1));
-      const double e11 = v(0, 1, 1) + fx * (v(1, 1, 1) - v(0, 1, 1));
-      const double f0 = e00 + fy * (e10 - e00), f1 = e01 + fy * (e11 - e01);
-      return f0 + fz * (f1 - f0);
-    };
+    auto trilinear = [&](double x, double y, double z) { return PatchTrilinear(values, x, y, z); };
     double worst = 0.0;
     std::uniform_real_distribution<double> inside(0.0, 8.0);
     for (int r = 0; r < 2000; ++r)
@@ -238,33 +251,20 @@ TEST(PatchGrid, ChordBoundHoldsOnEveryPieceAndFallsWithItsLength)
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int field = 0; field < 4; ++field)
   {
-    std::vector<double> values(729);
-    for (int k = 0; k <= 8; ++k)
-      for (int j = 0; j <= 8; ++j)
-        for (int i = 0; i <= 8; ++i)
-        {
-          const double linear = 3.0 + 0.7 * i - 0.2 * j + 1.1 * k;
-          const double other = field == 0 ? 0.0
-            : field == 1                  ? 0.05 * (i - 4) * (j - 4) + 0.03 * (k - 4) * (k - 4)
-            : field == 2                  ? std::sin(0.4 * i) * std::cos(0.3 * j + 0.2 * k)
-                                          : unit(random);
-          values[i + 9 * (j + 9 * k)] = linear + other;
-        }
+    const std::vector<double> values = PatchValues(
+      [&](int i, int j, int k)
+      {
+        const double linear = 3.0 + 0.7 * i - 0.2 * j + 1.1 * k;
+        const double other = field == 0 ? 0.0
+          : field == 1                  ? 0.05 * (i - 4) * (j - 4) + 0.03 * (k - 4) * (k - 4)
+          : field == 2                  ? std::sin(0.4 * i) * std::cos(0.3 * j + 0.2 * k)
+                                        : unit(random);
+        return linear + other;
+      });
     apv::PatchGrid grid(cells, 8);
     grid.ComputeStatistics(apv::PatchView<double>{ values.data(), { 1, 9, 81 }, cells });
     const apv::PatchStatistics& s = grid.GetStatistics(0);
-    auto trilinear = [&](const double p[3])
-    {
-      const int i = std::min(7, int(p[0])), j = std::min(7, int(p[1])), k = std::min(7, int(p[2]));
-      const double fx = p[0] - i, fy = p[1] - j, fz = p[2] - k;
-      auto v = [&](int a, int b, int c) { return values[(i + a) + 9 * ((j + b) + 9 * (k + c))]; };
-      const double e00 = v(0, 0, 0) + fx * (v(1, 0, 0) - v(0, 0, 0));
-      const double e10 = v(0, 1, 0) + fx * (v(1, 1, 0) - v(0, 1, 0));
-      const double e01 = v(0, 0, 1) + fx * (v(1, 0, 1) - v(0, 0, 1));
-      const double e11 = v(0, 1, 1) + fx * (v(1, 1, 1) - v(0, 1, 1));
-      const double f0 = e00 + fy * (e10 - e00), f1 = e01 + fy * (e11 - e01);
-      return f0 + fz * (f1 - f0);
-    };
+    auto trilinear = [&](const double p[3]) { return PatchTrilinear(values, p[0], p[1], p[2]); };
     double worstRatio = 0.0;
     double shortBound = 0.0, longBound = 0.0;
     for (int r = 0; r < 3000; ++r)
