@@ -460,6 +460,14 @@ void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* v
                             << "' holds no finite value: nothing to render");
     return;
   }
+  if (std::max(std::fabs(range[0]), std::fabs(range[1])) > apv::LargestScalarMagnitude)
+  {
+    vtkErrorMacro("Array '" << (scalars->GetName() ? scalars->GetName() : "") << "' reaches "
+                            << (std::fabs(range[0]) > std::fabs(range[1]) ? range[0] : range[1])
+                            << "; finite values beyond +-" << apv::LargestScalarMagnitude
+                            << " overflow the interpolation: rescale the data");
+    return;
+  }
 
   vtkVolumeProperty* property = vol->GetProperty();
   this->TimedFrame(ren, vol,

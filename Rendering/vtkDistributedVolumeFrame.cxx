@@ -224,6 +224,13 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
       info.ScalarType = scalars->GetDataType();
       double range[2];
       scalars->GetFiniteRange(range, 0);
+      if (range[0] <= range[1] &&
+        std::max(std::fabs(range[0]), std::fabs(range[1])) > apv::LargestScalarMagnitude)
+      {
+        problem = where + ": array '" + (scalars->GetName() ? scalars->GetName() : "") +
+          "' has finite values beyond +-1e300, which overflow the interpolation: rescale the data";
+        break;
+      }
       info.Range[0] = range[0] <= range[1] ? range[0] : std::numeric_limits<double>::infinity();
       info.Range[1] = range[0] <= range[1] ? range[1] : -std::numeric_limits<double>::infinity();
       const double* d = &info.FirstPoint[0];

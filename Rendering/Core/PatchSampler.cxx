@@ -416,6 +416,20 @@ protected:
 ///
 /// ErrorBound: the error criterion (compiled apart, so that neither
 /// criterion's per-cell code branches on the other).
+/// The tolerances as the samplers read them (PatchSampler.h): a Depth,
+/// Range or Error that is negative or NaN is 0, and a Number below 1 is 1.
+/// (Found by the fuzzer: an Error of -inf ended a patch's list at its
+/// entry, so the rest of the ray was lost.)
+inline AdaptiveTolerances InRange(AdaptiveTolerances tol)
+{
+  const auto nonNegative = [](double x) { return x > 0.0 ? x : 0.0; }; // NaN gives 0
+  tol.Depth = nonNegative(tol.Depth);
+  tol.Range = nonNegative(tol.Range);
+  tol.Error = nonNegative(tol.Error);
+  tol.Number = std::max(tol.Number, 1);
+  return tol;
+}
+
 template <bool ErrorBound>
 class AdaptiveBuilder : public RunBuilder
 {
@@ -424,8 +438,8 @@ public:
 
   AdaptiveBuilder(SampleList& out, const AdaptiveTolerances& tol)
     : RunBuilder(out)
-    , Tol(tol)
-    , MaxMerge(std::min(tol.Number, kMaxMergedPoints))
+    , Tol(InRange(tol))
+    , MaxMerge(std::min(this->Tol.Number, kMaxMergedPoints))
   {
   }
 
@@ -1225,6 +1239,12 @@ inline int PatchSteps(const PatchStatistics& stats, const PatchChordBound& bound
 
 //------------------------------------------------------------------------------
 
+inline RaySettings WithTolerancesInRange(RaySettings settings)
+{
+  settings.Tolerances = InRange(settings.Tolerances);
+  return settings;
+}
+
 template <typename T>
 struct RaySampler<T>::Internals
 {
@@ -1232,7 +1252,7 @@ struct RaySampler<T>::Internals
     SampleList& out)
     : Volume(volume)
     , Patches(patches)
-    , Settings(settings)
+    , Settings(WithTolerancesInRange(settings))
     , Paper(out, settings.Tolerances)
     , Error(out, settings.Tolerances)
     , Uniform(out, settings.Step)

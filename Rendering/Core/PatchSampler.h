@@ -81,7 +81,9 @@ enum class MergeCriterion
   ErrorBound
 };
 
-/// The adaptive sampler's tolerances.
+/// The adaptive sampler's tolerances. Out of range, they are read as the
+/// most accurate setting: a Depth, Range or Error that is negative or NaN
+/// as 0, a Number below 1 as 1.
 struct AdaptiveTolerances
 {
   /// Maximum length of a merged interval, in world units (the ray

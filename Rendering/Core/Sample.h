@@ -26,6 +26,14 @@ struct Sample
   double value;
 };
 
+/// The largest magnitude of a finite scalar the samplers take. The
+/// trilinear interpolant is evaluated through differences of the cell's
+/// values (RayCellCubic.h), and differences of values near the largest
+/// double overflow to infinity (found by the fuzzer: -1.8e308 beside 0.9
+/// gave infinite samples). Below 1e300 every such difference has eight
+/// decades of headroom. The mapper refuses data beyond it with an error.
+constexpr double LargestScalarMagnitude = 1e300;
+
 /// Ordered sampling points of one ray (the paper's "package of orderly
 /// sampling points", OSPP), depths strictly increasing. Per patch
 /// (SampleAdaptive, SampleUniform) the first and last samples are the patch

@@ -109,6 +109,17 @@ int TestAdaptiveVolumeMapperBadInput(int, char*[])
 
   ok &= ExpectError(MakeImage(8, 8, 8, 1, 0.5), "reduce TransferFunctionSize or DepthSlices", 4096);
 
+  // Finite values near the largest double overflow the interpolation's
+  // differences (found by the fuzzer): refused, not rendered as infinities.
+  vtkSmartPointer<vtkImageData> huge = MakeImage(8, 8, 8, 1, 0.5);
+  vtkNew<vtkDoubleArray> hugeValues;
+  hugeValues->SetName("huge");
+  hugeValues->SetNumberOfTuples(huge->GetNumberOfPoints());
+  hugeValues->Fill(0.5);
+  hugeValues->SetValue(17, -std::numeric_limits<double>::max());
+  huge->GetPointData()->SetScalars(hugeValues);
+  ok &= ExpectError(huge, "overflow the interpolation");
+
   vtkNew<vtkImageData> noScalars;
   noScalars->SetDimensions(4, 4, 4);
   ok &= ExpectError(noScalars, "no scalars");
