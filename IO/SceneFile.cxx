@@ -27,6 +27,7 @@
 #include <zfp.h>
 
 #include <dlfcn.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -39,6 +40,18 @@
 #include <set>
 #include <sstream>
 #include <type_traits>
+
+// GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
+#if defined(__SANITIZE_ADDRESS__)
+#define APV_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define APV_ADDRESS_SANITIZER 1
+#endif
+#endif
+#ifndef APV_ADDRESS_SANITIZER
+#define APV_ADDRESS_SANITIZER 0
+#endif
 
 namespace apvScenes
 {
@@ -345,6 +358,58 @@ std::size_t VoxelCount(const std::array<int, 3>& dims)
   return static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
 }
 
+/// What ReadVolume needs of a description, checked as ReadSceneFile checks
+/// a scene's (a caller may fill one in by hand: the fuzzer found a zfp
+/// description without dims read through an empty optional), and a volume
+/// that fits in this machine's memory (a zfp stream of any dims may be
+/// short, so its size does not bound them as a raw file's does).
+void CheckDescription(const VolumeDescription& v, const TypeInfo* type)
+{
+  const bool headerless = v.Format == "raw" || v.Format == "zfp";
+  if (headerless && !type)
+  {
+    throw SceneError("volume.type: " +
+      (v.Type.empty() ? std::string("missing") : "'" + v.Type + "' is not one of " + TypeNames()) +
+      " (" + v.Format + " needs it)");
+  }
+  if (!v.Dims && (headerless || v.Format == "marschner-lobb"))
+  {
+    throw SceneError("volume.dims: missing (" + v.Format + " needs it)");
+  }
+  if (v.Dims)
+  {
+    for (int d : *v.Dims)
+    {
+      if (d < 1 || d > (1 << 20))
+      {
+        throw SceneError(
+          "volume.dims: " + std::to_string(d) + " is not an integer in [1, 1048576]");
+      }
+    }
+  }
+  if (v.Format == "zfp" && (v.ZfpPrecision < 1 || v.ZfpPrecision > 64))
+  {
+    throw SceneError(
+      "volume.zfp_precision: " + std::to_string(v.ZfpPrecision) + " is not an integer in [1, 64]");
+  }
+  if (v.Format == "raw" && v.HeaderBytes < 0)
+  {
+    throw SceneError("volume.header_bytes: " + std::to_string(v.HeaderBytes) + " is negative");
+  }
+  if (v.Dims && (headerless || v.Format == "marschner-lobb"))
+  {
+    const double bytes = double(VoxelCount(*v.Dims)) * (type ? type->Bytes : 4);
+    const double memory = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
+    if (memory > 0.0 && bytes > memory)
+    {
+      const std::array<int, 3>& d = *v.Dims;
+      throw SceneError("volume.dims " + std::to_string(d[0]) + " x " + std::to_string(d[1]) +
+        " x " + std::to_string(d[2]) + " take " + std::to_string(bytes / 1e9) +
+        " GB, more than this machine's " + std::to_string(memory / 1e9) + " GB of memory");
+    }
+  }
+}
+
 vtkSmartPointer<vtkImageData> ReadRaw(
   const VolumeDescription& v, const TypeInfo& type, const int* piece)
 {
@@ -416,7 +481,7 @@ private:
   ZfpLibrary()
   {
     int flags = RTLD_NOW | RTLD_LOCAL;
-#if !defined(__SANITIZE_ADDRESS__)
+#if !APV_ADDRESS_SANITIZER
     // (AddressSanitizer refuses RTLD_DEEPBIND; its builds load no cfitsio.)
     flags |= RTLD_DEEPBIND;
 #endif
@@ -532,7 +597,10 @@ vtkSmartPointer<vtkImageData> ReadZfp(
   // can take, then check how much of it the stream used.
   const std::size_t maximum = lib.maximum_size(zfp.get(), field.get());
   std::vector<std::uint64_t> buffer((std::max(maximum, bytes.size()) + 7) / 8 + 1, 0);
-  std::memcpy(buffer.data(), bytes.data(), bytes.size());
+  if (!bytes.empty()) // an empty file's data() may be null (found by the fuzzer)
+  {
+    std::memcpy(buffer.data(), bytes.data(), bytes.size());
+  }
   std::unique_ptr<bitstream, decltype(&stream_close)> stream(
     lib.bitstream_open(buffer.data(), buffer.size() * 8), lib.bitstream_close);
   lib.set_bit_stream(zfp.get(), stream.get());
@@ -736,8 +804,10 @@ SceneDescription ReadSceneFile(const std::string& path)
   {
     document = Json::parse(in);
   }
-  catch (const Json::parse_error& e)
+  catch (const Json::exception& e)
   {
+    // parse_error, and out_of_range for a number beyond double's range
+    // (found by the fuzzer: it escaped as an nlohmann exception).
     throw SceneError(path + ": not valid JSON: " + e.what());
   }
   SceneDescription scene;
@@ -946,6 +1016,7 @@ vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v, const int* 
 {
   vtkSmartPointer<vtkImageData> image;
   const TypeInfo* type = v.Type.empty() ? nullptr : FindType(v.Type);
+  CheckDescription(v, type);
   // raw and zfp read the piece's slices; the rest read whole and cut below.
   bool cut = false;
   if (piece && v.Dims)
