@@ -16,6 +16,21 @@ option(APV_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as error
 # TSAN (ThreadSanitizer); scripts/sanitize.sh builds and runs them.
 set(APV_SANITIZE "OFF" CACHE STRING "Sanitizers to build with: OFF, ASAN or TSAN")
 set_property(CACHE APV_SANITIZE PROPERTY STRINGS OFF ASAN TSAN)
+# APV_FUZZ: the fuzz targets with libFuzzer (Testing/Fuzz; clang only), the
+# project's code instrumented for coverage and built with AddressSanitizer
+# and UndefinedBehaviorSanitizer; scripts/fuzz.sh builds and runs them.
+option(APV_FUZZ "Build the fuzz targets with libFuzzer (clang)" OFF)
+if(APV_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "APV_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  if(APV_SANITIZE)
+    message(FATAL_ERROR "APV_FUZZ brings its own sanitizers: leave APV_SANITIZE OFF")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Warnings for the project's own targets only (not for VTK's headers, which
 # come in as SYSTEM includes through their imported targets).
@@ -122,4 +137,5 @@ add_subdirectory(Rendering/Apps)
 add_subdirectory(Testing/Render)
 add_subdirectory(Testing/Distributed)
 add_subdirectory(Testing/Python)
+add_subdirectory(Testing/Fuzz)
 include(Testing/Bench/FrameTime.cmake)

@@ -10,8 +10,8 @@
 # thread: ThreadSanitizer, for the threaded paths (the table build's
 #   workers, the ray caster's threads).
 # core (default): the VTK-free core and its GoogleTest suite (label unit),
-#   about 5 minutes on 2 cores. render: the whole project, then the unit and
-#   render tests (the mapper through VTK); VTK, Mesa and MPI are not
+#   about 5 minutes on 2 cores. render: the whole project, then the unit,
+#   render and fuzz-corpus tests (the mapper through VTK); VTK, Mesa and MPI are not
 #   instrumented, so leak checking is off there (their own allocations at
 #   exit are not ours to fix).
 set -euo pipefail
@@ -26,7 +26,7 @@ case "$kind" in
 esac
 case "$scope" in
   core) core_only=ON; labels=unit ;;
-  render) core_only=OFF; labels='unit|render' ;;
+  render) core_only=OFF; labels='unit|render|fuzz' ;;
   *) echo "sanitize.sh: unknown scope '$scope' (core or render)" >&2; exit 2 ;;
 esac
 build=${APV_SANITIZE_BUILD_DIR:-$root/build-$kind-$scope}
@@ -56,4 +56,6 @@ run=()
 cd "$build"
 # Style checks are the main suite's business; sanitized code runs several
 # times slower, hence the longer timeout.
-"${run[@]}" ctest --output-on-failure --timeout 1800 -L "$labels" -E '^Style\.' "$@"
+# The fuzzers' corpus replays run here too (label fuzz), under these
+# sanitizers; the bounded fuzzing run has a clang build of its own.
+"${run[@]}" ctest --output-on-failure --timeout 1800 -L "$labels" -E '^Style\.|^Fuzz\.Bounded$' "$@"

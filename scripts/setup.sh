@@ -25,6 +25,7 @@ project_packages=(
   xvfb xauth                                # an X server for rendering tests (xvfb-run)
   invesalius-examples                       # the CT of the default scene (Cranium.inv3)
   clang-format                              # the formatting test
+  clang-14 libclang-rt-14-dev libomp-14-dev # the fuzzers (scripts/fuzz.sh): clang, libFuzzer, OpenMP for zfp's CMake config
   python3-numpy python3-matplotlib          # benchmark plots (Testing/Bench/bench_frame_time.py)
 )
 
