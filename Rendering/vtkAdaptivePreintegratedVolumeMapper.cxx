@@ -771,13 +771,13 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     return;
   }
 
-  double bounds[6];
-  vol->GetBounds(bounds);
-  const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
-    (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) +
-    (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
   vtkNew<vtkMatrix4x4> indexToWorld;
   vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), input->GetIndexToPhysicalMatrix(), indexToWorld);
+  apv::Matrix4 toWorld;
+  std::copy(indexToWorld->GetData(), indexToWorld->GetData() + 16, toWorld.begin());
+  int dims[3];
+  input->GetDimensions(dims);
+  const double diagonal = apv::BoxDiameter(toWorld, { dims[0] - 1, dims[1] - 1, dims[2] - 1 });
   const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal, false);
 
   // NDC -> continuous index of the input's point array, and NDC -> world.
@@ -801,9 +801,6 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   vtkMatrix4x4::Invert(localToNDC, ndcToLocal);
   const apv::CameraRays rays(
     ToArray(ndcToWorld), ToArray(ndcToLocal), ToArray(localToNDC), width, height);
-
-  int dims[3];
-  input->GetDimensions(dims);
 
   // The pixels the volume can cover: its projected box, or the whole
   // viewport when part of the box is behind the eye (camera inside).
@@ -1031,27 +1028,15 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
       this->UpdateTransferFunction(property, whole.Range);
       impl.Frame->UpdatePatches(this->PatchSize, impl.TransferFunction);
 
-      // The whole volume's index space to world, and its world diagonal (the
-      // box of its corners, as vtkVolume::GetBounds gives it in one process).
+      // The whole volume's index space to world, and its longest chord (as
+      // in one process).
       vtkNew<vtkMatrix4x4> indexToWorld;
       indexToWorld->DeepCopy(whole.IndexToPhysical.data());
       vtkMatrix4x4::Multiply4x4(vol->GetMatrix(), indexToWorld, indexToWorld);
-      double lo[3] = { VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
-      double hi[3] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX };
-      for (int c = 0; c < 8; ++c)
-      {
-        const double corner[4] = { (c & 1) ? double(whole.Cells[0]) : 0.0,
-          (c & 2) ? double(whole.Cells[1]) : 0.0, (c & 4) ? double(whole.Cells[2]) : 0.0, 1.0 };
-        double p[4];
-        indexToWorld->MultiplyPoint(corner, p);
-        for (int a = 0; a < 3; ++a)
-        {
-          lo[a] = std::min(lo[a], p[a]);
-          hi[a] = std::max(hi[a], p[a]);
-        }
-      }
-      const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) +
-        (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+      apv::Matrix4 toWorld;
+      std::copy(indexToWorld->GetData(), indexToWorld->GetData() + 16, toWorld.begin());
+      const double diagonal =
+        apv::BoxDiameter(toWorld, { whole.Cells[0], whole.Cells[1], whole.Cells[2] });
       const FrameSettings frame = this->PrepareFrame(indexToWorld->GetData(), diagonal, true);
       const apv::Compositor compositor = frame.Preintegrated
         ? apv::Compositor(impl.Table, frame.Compositing)

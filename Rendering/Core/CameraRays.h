@@ -45,6 +45,31 @@ inline bool ProjectPoint(const Matrix4& m, double x, double y, double z, std::ar
   return true;
 }
 
+/// The longest chord of the index box [0, cells] in world space under the
+/// affine `indexToWorld`: the longest of its four main diagonals (every
+/// point-to-point distance of a parallelepiped is at most one of them). The
+/// table's depths are normalised by it, so a rotation of the volume leaves
+/// the table as it is (the world box of the rotated corners would not:
+/// found by the invariance test, 3.5e-5 of colour from a 30 degree turn).
+inline double BoxDiameter(const Matrix4& indexToWorld, const std::array<int, 3>& cells)
+{
+  double longest = 0.0;
+  for (int signs = 0; signs < 4; ++signs)
+  {
+    const double d[3] = { double(cells[0]), (signs & 1) ? -double(cells[1]) : double(cells[1]),
+      (signs & 2) ? -double(cells[2]) : double(cells[2]) };
+    double squared = 0.0;
+    for (int r = 0; r < 3; ++r)
+    {
+      const double w = indexToWorld[4 * r] * d[0] + indexToWorld[4 * r + 1] * d[1] +
+        indexToWorld[4 * r + 2] * d[2];
+      squared += w * w;
+    }
+    longest = std::max(longest, std::sqrt(squared));
+  }
+  return longest;
+}
+
 /// A rectangle of pixels [X0, X1) x [Y0, Y1).
 struct PixelRect
 {

@@ -41,6 +41,7 @@ set(other_tests
   TestAdaptiveVolumeMapperImageReuse
   TestAdaptiveVolumeMapperShading
   TestAdaptiveVolumeMapperHardCases
+  TestAdaptiveVolumeMapperInvariance
   TestAdaptiveVolumeMapperGeometry
   TestSceneFile)
 

@@ -623,3 +623,55 @@ TEST(CameraRays, DistanceToDepthInvertsTheProjection)
     }
   }
 }
+
+// The table's normalisation length: the longest chord of the volume, the
+// same under any rotation, and no shorter than any chord through a sheared
+// box (checked against every pair of its corners).
+TEST(CameraRays, BoxDiameterIsTheLongestChordWhateverTheRotation)
+{
+  const std::array<int, 3> cells = { 30, 20, 10 };
+  const double spacing[3] = { 0.5, 1.0, 2.0 };
+  const double expected = std::sqrt(15.0 * 15.0 + 20.0 * 20.0 + 20.0 * 20.0);
+  for (double angle : { 0.0, 0.3, 1.1, 2.9 })
+  {
+    // A rotation about (1, 2, 3) (Rodrigues), times the spacing, moved.
+    const double n = std::sqrt(14.0), x = 1 / n, y = 2 / n, z = 3 / n;
+    const double c = std::cos(angle), s = std::sin(angle), t = 1 - c;
+    const double r[9] = { t * x * x + c, t * x * y - s * z, t * x * z + s * y, t * x * y + s * z,
+      t * y * y + c, t * y * z - s * x, t * x * z - s * y, t * y * z + s * x, t * z * z + c };
+    apv::Matrix4 m{};
+    for (int i = 0; i < 3; ++i)
+    {
+      for (int j = 0; j < 3; ++j)
+      {
+        m[4 * i + j] = r[3 * i + j] * spacing[j];
+      }
+      m[4 * i + 3] = 100.0 * (i + 1);
+    }
+    m[15] = 1.0;
+    EXPECT_NEAR(apv::BoxDiameter(m, cells), expected, 1e-12 * expected) << "angle " << angle;
+  }
+  // Sheared: the diameter is the longest corner-to-corner distance.
+  const apv::Matrix4 shear = { 1.0, 0.9, -0.4, 0.0, 0.0, 1.0, 0.7, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+    0.0, 0.0, 1.0 };
+  double longest = 0.0;
+  for (int a = 0; a < 8; ++a)
+  {
+    for (int b = 0; b < 8; ++b)
+    {
+      double squared = 0.0;
+      for (int i = 0; i < 3; ++i)
+      {
+        double w = 0.0;
+        for (int j = 0; j < 3; ++j)
+        {
+          const int bit = 1 << j;
+          w += shear[4 * i + j] * cells[j] * (((a & bit) ? 1 : 0) - ((b & bit) ? 1 : 0));
+        }
+        squared += w * w;
+      }
+      longest = std::max(longest, std::sqrt(squared));
+    }
+  }
+  EXPECT_NEAR(apv::BoxDiameter(shear, cells), longest, 1e-12 * longest);
+}
