@@ -43,7 +43,7 @@ add_test(NAME MPI.AProcessWithoutBlocks
 add_test(NAME MPI.TransparentVolume
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --transparent 1)
 # Bad input on one process is an error on every process, and no hang.
-foreach(bad spacing overlap)
+foreach(bad spacing overlap huge)
   add_test(NAME MPI.BadInput.${bad}
     COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --bad ${bad} --frames 2)
 endforeach()

@@ -5,7 +5,7 @@
 // and compares:
 //   apvDistributedTest [--package samples|fragments] [--sampling adaptive|uniform]
 //     [--input blocks|pieces] [--blocks N] [--frames N] [--transparent]
-//     [--bad spacing|overlap|images|none] [--compositing auto|packages|images]
+//     [--bad spacing|overlap|huge|images|none] [--compositing auto|packages|images]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
@@ -13,6 +13,7 @@
 #include "vtkCallbackCommand.h"
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
+#include "vtkDoubleArray.h"
 #include "vtkFloatArray.h"
 #include "vtkImageData.h"
 #include "vtkMPIController.h"
@@ -32,6 +33,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -355,7 +357,17 @@ int main(int argc, char* argv[])
       {
         e = extents[0]; // process 0 holds block 0 too
       }
-      mine->SetPartition(mine->GetNumberOfPartitions(), Block(e.data(), s));
+      vtkSmartPointer<vtkImageData> block = Block(e.data(), s);
+      if (o.Bad == "huge" && rank == 1)
+      {
+        // A finite value the interpolation cannot difference (beyond
+        // +-1e300): refused on every process.
+        vtkNew<vtkDoubleArray> values;
+        values->DeepCopy(block->GetPointData()->GetScalars());
+        values->SetValue(0, -std::numeric_limits<double>::max());
+        block->GetPointData()->SetScalars(values);
+      }
+      mine->SetPartition(mine->GetNumberOfPartitions(), block);
     }
     distributed.Mapper->SetInputDataObject(mine);
   }
