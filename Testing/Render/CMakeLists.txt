@@ -71,3 +71,10 @@ add_test(NAME Apps.RenderVolumeSceneFile
   COMMAND bash "${PROJECT_SOURCE_DIR}/Testing/Apps/test-render-volume.sh"
     $<TARGET_FILE:apvRenderVolume> "${PROJECT_SOURCE_DIR}/Testing/Scenes" "${temporary}")
 set_tests_properties(Apps.RenderVolumeSceneFile PROPERTIES LABELS render TIMEOUT 300)
+
+# Nothing lost on a failed write: every file the command line writes, against
+# an unwritable folder and a short write (a file-size limit).
+add_test(NAME Apps.AtomicWrites
+  COMMAND bash "${PROJECT_SOURCE_DIR}/Testing/Apps/test-atomic-writes.sh"
+    $<TARGET_FILE:apvRenderVolume> "${temporary}")
+set_tests_properties(Apps.AtomicWrites PROPERTIES LABELS render TIMEOUT 300)
