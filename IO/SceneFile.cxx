@@ -353,6 +353,10 @@ vtkSmartPointer<vtkImageData> ImageFromBytes(
   return image;
 }
 
+/// The limits ReadSceneFile and ReadVolume both check.
+constexpr int MaxDimension = 1 << 20;
+constexpr int MaxZfpPrecision = 64; // zfp's fixed-precision mode: 1 to 64 bit planes
+
 std::size_t VoxelCount(const std::array<int, 3>& dims)
 {
   return static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
@@ -380,14 +384,14 @@ void CheckDescription(const VolumeDescription& v, const TypeInfo* type)
   {
     for (int d : *v.Dims)
     {
-      if (d < 1 || d > (1 << 20))
+      if (d < 1 || d > MaxDimension)
       {
-        throw SceneError(
-          "volume.dims: " + std::to_string(d) + " is not an integer in [1, 1048576]");
+        throw SceneError("volume.dims: " + std::to_string(d) + " is not an integer in [1, " +
+          std::to_string(MaxDimension) + "]");
       }
     }
   }
-  if (v.Format == "zfp" && (v.ZfpPrecision < 1 || v.ZfpPrecision > 64))
+  if (v.Format == "zfp" && (v.ZfpPrecision < 1 || v.ZfpPrecision > MaxZfpPrecision))
   {
     throw SceneError(
       "volume.zfp_precision: " + std::to_string(v.ZfpPrecision) + " is not an integer in [1, 64]");
@@ -854,12 +858,12 @@ SceneDescription ReadSceneFile(const std::string& path)
     }
     if (headerless || v.Format == "marschner-lobb" || vol.Has("dims"))
     {
-      v.Dims = vol.Integers<3>("dims", 1, 1 << 20);
+      v.Dims = vol.Integers<3>("dims", 1, MaxDimension);
     }
     if (v.Format == "zfp")
     {
       v.ZfpPrecision = static_cast<int>(vol.Integer("zfp_precision"));
-      if (v.ZfpPrecision < 1 || v.ZfpPrecision > 64)
+      if (v.ZfpPrecision < 1 || v.ZfpPrecision > MaxZfpPrecision)
       {
         vol.Fail(vol.Name("zfp_precision"), "expected an integer in [1, 64]");
       }
