@@ -51,6 +51,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -539,6 +540,27 @@ void vtkAdaptivePreintegratedVolumeMapper::UpdateTransferFunction(
     impl.BuiltUnitDistance != unitDistance;
   if (changed)
   {
+    // A function without points would sample as zeros, and a NaN or an
+    // infinity as whatever the clamp below makes of it: an image silently
+    // wrong. They are errors that name the function.
+    if (opacity->GetSize() == 0)
+    {
+      throw std::runtime_error("the volume property's scalar opacity function has no points");
+    }
+    const int colorPoints = gray ? property->GetGrayTransferFunction(0)->GetSize()
+                                 : property->GetRGBTransferFunction(0)->GetSize();
+    if (colorPoints == 0)
+    {
+      throw std::runtime_error(std::string("the volume property's ") + (gray ? "gray" : "color") +
+        " transfer function has no points");
+    }
+    if (!(unitDistance > 0.0 && unitDistance < VTK_DOUBLE_MAX))
+    {
+      std::ostringstream text;
+      text << "the volume property's scalar opacity unit distance is " << unitDistance
+           << "; it must be positive and finite";
+      throw std::runtime_error(text.str());
+    }
     // Sample the transfer functions at the n table entries spanning the data
     // range (GetTable samples at min + k (max - min) / (n - 1)).
     std::vector<double> rgb(3 * static_cast<std::size_t>(n));
@@ -557,6 +579,20 @@ void vtkAdaptivePreintegratedVolumeMapper::UpdateTransferFunction(
       property->GetRGBTransferFunction(0)->GetTable(range[0], range[1], n, rgb.data());
     }
     opacity->GetTable(range[0], range[1], n, alpha.data());
+    for (int k = 0; k < n; ++k)
+    {
+      const bool finiteColor =
+        std::isfinite(rgb[3 * k]) && std::isfinite(rgb[3 * k + 1]) && std::isfinite(rgb[3 * k + 2]);
+      if (!finiteColor || !std::isfinite(alpha[k]))
+      {
+        std::ostringstream text;
+        text << "the volume property's " << (finiteColor ? "scalar opacity" : "color")
+             << " function is not finite at scalar "
+             << range[0] + (range[1] - range[0]) * k / std::max(1, n - 1)
+             << " (a NaN or an infinite point)";
+        throw std::runtime_error(text.str());
+      }
+    }
     std::vector<std::array<double, 3>> colors(n);
     std::vector<double> opacities(n);
     for (int k = 0; k < n; ++k)
@@ -568,8 +604,8 @@ void vtkAdaptivePreintegratedVolumeMapper::UpdateTransferFunction(
       }
       opacities[k] = std::min(1.0, std::max(0.0, alpha[k]));
     }
-    impl.TransferFunction = apv::TransferFunctionTable(std::move(colors), std::move(opacities),
-      range[0], range[1], unitDistance > 0.0 ? unitDistance : 1.0);
+    impl.TransferFunction = apv::TransferFunctionTable(
+      std::move(colors), std::move(opacities), range[0], range[1], unitDistance);
     impl.BuiltSize = n;
     impl.BuiltGray = gray;
     impl.ColorTime = color->GetMTime();

@@ -10,6 +10,7 @@
 #include "vtkTestErrorObserver.h"
 #include "vtkVolumeProperty.h"
 
+#include <cmath>
 #include <iostream>
 #include <limits>
 
@@ -29,8 +30,9 @@ vtkSmartPointer<vtkImageData> MakeImage(int nx, int ny, int nz, int components, 
 }
 
 /// Renders `image` and checks that the mapper reported an error containing
-/// `expected`, and drew nothing.
-bool ExpectError(vtkImageData* image, const std::string& expected, int tableSize = 256)
+/// `expected`, and drew nothing. `adjust` may spoil the property.
+bool ExpectError(vtkImageData* image, const std::string& expected, int tableSize = 256,
+  void (*adjust)(vtkVolumeProperty*) = nullptr)
 {
   vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
   mapper->SetTransferFunctionSize(tableSize);
@@ -46,6 +48,10 @@ bool ExpectError(vtkImageData* image, const std::string& expected, int tableSize
   vtkNew<vtkVolumeProperty> property;
   property->SetColor(color);
   property->SetScalarOpacity(opacity);
+  if (adjust)
+  {
+    adjust(property);
+  }
   apvScenes::Scene scene;
   scene.Image = image;
   scene.Property = property;
@@ -119,6 +125,32 @@ int TestAdaptiveVolumeMapperBadInput(int, char*[])
   hugeValues->SetValue(17, -std::numeric_limits<double>::max());
   huge->GetPointData()->SetScalars(hugeValues);
   ok &= ExpectError(huge, "overflow the interpolation");
+
+  // Transfer functions that would render a silently wrong image: no points,
+  // a NaN or an infinite value, a unit distance that is not positive and
+  // finite.
+  const auto image = MakeImage(8, 8, 8, 1, 0.5);
+  ok &= ExpectError(image, "scalar opacity function has no points", 256,
+    [](vtkVolumeProperty* p) { p->GetScalarOpacity()->RemoveAllPoints(); });
+  ok &= ExpectError(image, "color transfer function has no points", 256,
+    [](vtkVolumeProperty* p) { p->GetRGBTransferFunction()->RemoveAllPoints(); });
+  ok &= ExpectError(image, "scalar opacity function is not finite", 256,
+    [](vtkVolumeProperty* p)
+    { p->GetScalarOpacity()->AddPoint(0.5, std::numeric_limits<double>::quiet_NaN()); });
+  ok &= ExpectError(image, "scalar opacity function is not finite", 256,
+    [](vtkVolumeProperty* p)
+    { p->GetScalarOpacity()->AddPoint(0.25, std::numeric_limits<double>::infinity()); });
+  ok &= ExpectError(image, "color function is not finite", 256,
+    [](vtkVolumeProperty* p)
+    { p->GetRGBTransferFunction()->AddRGBPoint(0.5, std::nan(""), 0.5, 0.5); });
+  for (double distance : { 0.0, -1.0, std::numeric_limits<double>::quiet_NaN(),
+         std::numeric_limits<double>::infinity() })
+  {
+    static double chosen;
+    chosen = distance;
+    ok &= ExpectError(image, "unit distance is", 256,
+      [](vtkVolumeProperty* p) { p->SetScalarOpacityUnitDistance(chosen); });
+  }
 
   vtkNew<vtkImageData> noScalars;
   noScalars->SetDimensions(4, 4, 4);
