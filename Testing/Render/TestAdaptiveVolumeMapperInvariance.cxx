@@ -19,6 +19,8 @@
 // - images of 1x1, 1x4096 and 4096x4096 pixels: the same rays as the
 //   centre of a 3x3 image and of a 3x4096 one, and a 4096^2 image that
 //   averages down to the 1024^2 one;
+// - a volume one cell thick, from above and from the side, against uniform
+//   sampling at 1/32 voxel;
 // - 1, 2, 3 and 4 threads: bitwise the same image.
 #include "TestUtilities.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
@@ -147,7 +149,8 @@ struct Options
   int Width = 64;
   int Height = 64;
   int Threads = 0;
-  bool Uniform = false;      // uniform sampling at the default step, not adaptive
+  bool Uniform = false;      // uniform sampling, not adaptive
+  double SampleDistance = 0; // uniform sampling's step in world units (0: the default)
   double Termination = -1.0; // the early termination opacity, when not the default
   vtkMatrix4x4* VolumeMatrix = nullptr;
 };
@@ -167,6 +170,7 @@ std::vector<float> Render(const std::string& name, vtkImageData* field, vtkVolum
   if (options.Uniform)
   {
     mapper->SetSamplingMethodToUniform();
+    mapper->SetSampleDistance(options.SampleDistance);
   }
   if (options.Termination >= 0.0)
   {
@@ -462,6 +466,44 @@ int TestAdaptiveVolumeMapperInvariance(int, char*[])
     std::cout << "unit distance 1e-6: least opacity where the plain image shows the volume "
               << leastOpaque << " (at least 0.999)\n";
     ok &= leastOpaque >= 0.999f;
+  }
+
+  // A volume one cell thick (2 points along z), seen from above and from
+  // the side: the adaptive default against uniform sampling at 1/32 voxel
+  // (measured 1.8e-4 and 1.9e-4: the adaptive error bound's share).
+  {
+    vtkNew<vtkDoubleArray> slab;
+    slab->SetNumberOfTuples(vtkIdType(N) * N * 2);
+    const vtkSmartPointer<vtkDoubleArray> all = Values(1.0, false);
+    for (vtkIdType id = 0; id < slab->GetNumberOfTuples(); ++id)
+    {
+      slab->SetValue(id, all->GetValue(id + vtkIdType(N) * N * (N / 2)));
+    }
+    auto thin = vtkSmartPointer<vtkImageData>::New();
+    thin->SetDimensions(N, N, 2);
+    thin->SetOrigin(-1, -1, 0);
+    thin->SetSpacing(h, h, h);
+    thin->GetPointData()->SetScalars(slab);
+    Options fine;
+    fine.Uniform = true;
+    fine.SampleDistance = h / 32;
+    const auto dense = Property(1.0, 0.01); // a slab one cell thick needs opacity to show
+    View above;
+    above.Position = { 0.3, 0.2, 6.0 };
+    above.FocalPoint = { 0.0, 0.0, 0.0 };
+    View side;
+    side.Position = { 5.5, 0.4, 2.4 };
+    side.FocalPoint = { 0.0, 0.0, 0.0 };
+    for (int which = 0; which < 2; ++which)
+    {
+      const View& view = which == 0 ? above : side;
+      const std::string name =
+        which == 0 ? "one cell thick, from above" : "one cell thick, from the side";
+      const std::vector<float> adaptive = Render(name, thin, dense, view);
+      std::cout << name << ": " << Coverage(adaptive) << " of the pixels visible\n";
+      ok &= Coverage(adaptive) > 0.01 &&
+        Agrees(name, adaptive, Render(name, thin, dense, view, fine), 6e-4);
+    }
   }
 
   // Image sizes. A 1x1 image's ray is the centre ray of a 3x3 image; a
