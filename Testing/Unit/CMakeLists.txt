@@ -9,6 +9,7 @@ add_executable(apvCoreTests
   TestCompositor.cxx
   TestPatchGrid.cxx
   TestRayCaster.cxx
+  TestHardCaseRays.cxx
   TestShading.cxx
   TestDistributedFrame.cxx
   TestPatchEntropy.cxx

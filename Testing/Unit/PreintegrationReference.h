@@ -141,6 +141,47 @@ inline std::array<double, 4> ReferenceRamp(const RawTF& raw, double x0, double x
   return c;
 }
 
+/// Premultiplied RGBA along a ray through any scalar field: valueAt(t) is
+/// the scalar at the ray parameter t (world units); colour and extinction
+/// are interpolated linearly between the entries of `raw`, spread over
+/// [smin, smax] and clamped outside it (the documented model). Midpoint
+/// rule at steps of at most `step` over [t0, t1]; stops once the
+/// transmittance is below 1e-13.
+template <typename ValueAt>
+std::array<double, 4> ReferenceAlong(const RawTF& raw, double smin, double smax,
+  const ValueAt& valueAt, double t0, double t1, double step)
+{
+  const int n = static_cast<int>(raw.Opacities.size());
+  std::array<double, 4> c{ 0.0, 0.0, 0.0, 0.0 };
+  if (!(t1 > t0))
+  {
+    return c;
+  }
+  const long steps = std::max(1L, static_cast<long>(std::ceil((t1 - t0) / step)));
+  const double dt = (t1 - t0) / steps;
+  double transmittance = 1.0;
+  for (long s = 0; s < steps && transmittance > 1e-13; ++s)
+  {
+    const double v = valueAt(t0 + (s + 0.5) * dt);
+    const double x = std::min(std::max((v - smin) / (smax - smin) * (n - 1), 0.0), n - 1.0);
+    const int k = std::min(static_cast<int>(x), n - 2);
+    const double f = x - k;
+    auto tau = [&](int e)
+    {
+      return -std::log1p(-std::min(raw.Opacities[e], apv::TransferFunctionTable::MaxOpacity)) /
+        raw.Unit;
+    };
+    const double alpha = -std::expm1(-((1.0 - f) * tau(k) + f * tau(k + 1)) * dt);
+    for (int ch = 0; ch < 3; ++ch)
+    {
+      c[ch] += transmittance * alpha * ((1.0 - f) * raw.Colors[k][ch] + f * raw.Colors[k + 1][ch]);
+    }
+    c[3] += transmittance * alpha;
+    transmittance *= 1.0 - alpha;
+  }
+  return c;
+}
+
 } // namespace apvtest
 
 #endif
