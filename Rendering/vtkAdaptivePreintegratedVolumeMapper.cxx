@@ -30,6 +30,7 @@
 #include "vtkPointData.h"
 #include "vtkPremultipliedImageDisplay.h"
 #include "vtkPropCollection.h"
+#include "vtkRectilinearGrid.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPThreadLocal.h"
@@ -400,6 +401,22 @@ void vtkAdaptivePreintegratedVolumeMapper::UpdateInput()
 }
 
 //------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::SetInputData(vtkImageData* input)
+{
+  this->SetInputDataInternal(0, input);
+}
+
+void vtkAdaptivePreintegratedVolumeMapper::SetInputData(vtkDataSet* input)
+{
+  this->SetInputDataInternal(0, input);
+}
+
+void vtkAdaptivePreintegratedVolumeMapper::SetInputData(vtkRectilinearGrid* input)
+{
+  this->SetInputDataInternal(0, input);
+}
+
+//------------------------------------------------------------------------------
 void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 {
   if (!ren || !vol || !vol->GetProperty())
@@ -419,6 +436,15 @@ void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* v
   vtkImageData* input = vtkImageData::SafeDownCast(this->GetInput());
   if (!input)
   {
+    if (vtkDataObject* other = this->GetInputDataObject(0, 0))
+    {
+      vtkErrorMacro("The input is a "
+        << other->GetClassName()
+        << ": this mapper renders vtkImageData (alone, or as the blocks of a "
+           "vtkPartitionedDataSet or vtkMultiBlockDataSet); resample it to an image first, "
+           "for example with vtkResampleToImage");
+      return;
+    }
     vtkErrorMacro("No input: connect a vtkImageData with one-component point scalars");
     return;
   }

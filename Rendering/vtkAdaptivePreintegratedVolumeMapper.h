@@ -323,6 +323,17 @@ public:
   ///@}
   void GetBounds(double bounds[6]) override { this->Superclass::GetBounds(bounds); }
 
+  ///@{
+  /// Any data set is taken (vtkVolumeMapper would refuse all but image
+  /// data and rectilinear grids, naming the second, which this mapper does
+  /// not render either), so that Render can say what it got and what to do:
+  /// the mapper renders vtkImageData, alone or as the blocks of a
+  /// vtkPartitionedDataSet or vtkMultiBlockDataSet; resample other grids.
+  void SetInputData(vtkImageData* input) override;
+  void SetInputData(vtkDataSet* input) override;
+  void SetInputData(vtkRectilinearGrid* input) override;
+  ///@}
+
   /// Renders the volume into the renderer's viewport.
   void Render(vtkRenderer* ren, vtkVolume* vol) override;
   void ReleaseGraphicsResources(vtkWindow*) override;

@@ -5,9 +5,14 @@
 #include "vtkColorTransferFunction.h"
 #include "vtkDoubleArray.h"
 #include "vtkFloatArray.h"
+#include "vtkMultiBlockDataSet.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
+#include "vtkPoints.h"
+#include "vtkRectilinearGrid.h"
 #include "vtkTestErrorObserver.h"
+#include "vtkTrivialProducer.h"
+#include "vtkUnstructuredGrid.h"
 #include "vtkVolumeProperty.h"
 
 #include <cmath>
@@ -30,9 +35,12 @@ vtkSmartPointer<vtkImageData> MakeImage(int nx, int ny, int nz, int components, 
 }
 
 /// Renders `image` and checks that the mapper reported an error containing
-/// `expected`, and drew nothing. `adjust` may spoil the property.
+/// `expected`, and drew nothing. `adjust` may spoil the property; `other`,
+/// when given, replaces the image as the mapper's input (through a
+/// producer, as a pipeline would connect it), the image only placing the
+/// camera.
 bool ExpectError(vtkImageData* image, const std::string& expected, int tableSize = 256,
-  void (*adjust)(vtkVolumeProperty*) = nullptr)
+  void (*adjust)(vtkVolumeProperty*) = nullptr, vtkDataObject* other = nullptr)
 {
   vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
   mapper->SetTransferFunctionSize(tableSize);
@@ -56,6 +64,12 @@ bool ExpectError(vtkImageData* image, const std::string& expected, int tableSize
   scene.Image = image;
   scene.Property = property;
   apvTest::SceneWindow view(scene, mapper, 32, 32);
+  vtkNew<vtkTrivialProducer> producer;
+  if (other)
+  {
+    producer->SetOutput(other);
+    mapper->SetInputConnection(producer->GetOutputPort());
+  }
   view.Window->Render();
   const std::string message = errors->GetErrorMessage();
   if (errors->CheckErrorMessage(expected) != 0)
@@ -155,5 +169,53 @@ int TestAdaptiveVolumeMapperBadInput(int, char*[])
   vtkNew<vtkImageData> noScalars;
   noScalars->SetDimensions(4, 4, 4);
   ok &= ExpectError(noScalars, "no scalars");
+
+  // Grids the mapper does not render: named, with what to do instead;
+  // given as data (SetInputData) and through a pipeline connection.
+  vtkSmartPointer<vtkImageData> camera = MakeImage(8, 8, 8, 1, 0.5);
+  vtkNew<vtkRectilinearGrid> rectilinear;
+  rectilinear->SetDimensions(8, 8, 8);
+  for (int a = 0; a < 3; ++a)
+  {
+    vtkNew<vtkDoubleArray> coordinates;
+    for (int i = 0; i < 8; ++i)
+    {
+      coordinates->InsertNextValue(i * (1.0 + 0.1 * i)); // uneven: not an image
+    }
+    a == 0     ? rectilinear->SetXCoordinates(coordinates)
+      : a == 1 ? rectilinear->SetYCoordinates(coordinates)
+               : rectilinear->SetZCoordinates(coordinates);
+  }
+  rectilinear->GetPointData()->SetScalars(camera->GetPointData()->GetScalars());
+  ok &= ExpectError(camera, "The input is a vtkRectilinearGrid", 256, nullptr, rectilinear);
+  ok &= ExpectError(camera, "resample it to an image first", 256, nullptr, rectilinear);
+  vtkNew<vtkUnstructuredGrid> unstructured;
+  vtkNew<vtkPoints> points;
+  points->InsertNextPoint(0.0, 0.0, 0.0);
+  unstructured->SetPoints(points);
+  ok &= ExpectError(camera, "The input is a vtkUnstructuredGrid", 256, nullptr, unstructured);
+  {
+    // As data, the way a script would pass them.
+    vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+    vtkNew<vtkTest::ErrorObserver> errors;
+    mapper->AddObserver(vtkCommand::ErrorEvent, errors);
+    mapper->SetInputData(unstructured.GetPointer());
+    if (mapper->GetInputDataObject(0, 0) != unstructured.GetPointer())
+    {
+      std::cerr << "SetInputData(vtkUnstructuredGrid) did not connect it\n";
+      ok = false;
+    }
+    if (errors->GetError())
+    {
+      std::cerr << "SetInputData(vtkUnstructuredGrid) refused it: " << errors->GetErrorMessage()
+                << "\n";
+      ok = false;
+    }
+  }
+  // A block of a composite input that is not an image.
+  vtkNew<vtkMultiBlockDataSet> blocks;
+  blocks->SetBlock(0, camera);
+  blocks->SetBlock(1, rectilinear);
+  ok &= ExpectError(camera, "may hold only vtkImageData blocks", 256, nullptr, blocks);
   return ok ? 0 : 1;
 }

@@ -1,7 +1,7 @@
 // Numerically hard scenes through the whole mapper: NaN holes, values near
 // 1e30, a fully opaque step transfer function, a constant field, and a ray
-// grazing the volume's faces. The images must be finite, in [0, 1], and
-// show what they should.
+// grazing the volume's faces, and viewports of zero width or height. The
+// images must be finite, in [0, 1], and show what they should.
 #include "TestUtilities.h"
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkCamera.h"
@@ -9,8 +9,12 @@
 #include "vtkDoubleArray.h"
 #include "vtkFloatArray.h"
 #include "vtkMarschnerLobbSource.h"
+#include "vtkMultiBlockDataSet.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
+#include "vtkRenderWindow.h"
+#include "vtkRenderer.h"
+#include "vtkTestErrorObserver.h"
 #include "vtkVolumeProperty.h"
 
 #include <algorithm>
@@ -128,6 +132,68 @@ int RenderAndCheck(const char* name, vtkImageData* field, vtkVolumeProperty* pro
             << " samples\n";
   return visible;
 }
+
+/// A viewport of zero width, zero height or both (a view collapsed in a
+/// layout): the render returns, with no error, no image and nothing
+/// drawn; the viewport restored, the next render shows the volume. Single
+/// block, and a composite input (the distributed frame's path).
+bool ZeroSizeViewports(bool composite)
+{
+  const char* kind = composite ? "composite input" : "image input";
+  apvScenes::Scene scene;
+  scene.Image = MakeField(1.0, false, false);
+  scene.Property = MakeProperty(1.0, false);
+  vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+  vtkNew<vtkTest::ErrorObserver> errors;
+  mapper->AddObserver(vtkCommand::ErrorEvent, errors);
+  mapper->AddObserver(vtkCommand::WarningEvent, errors);
+  apvTest::SceneWindow view(scene, mapper, 64, 64);
+  vtkNew<vtkMultiBlockDataSet> blocks;
+  if (composite)
+  {
+    blocks->SetBlock(0, scene.Image);
+    mapper->SetInputDataObject(blocks);
+  }
+  bool ok = true;
+  const double viewports[3][4] = { { 0.5, 0.0, 0.5, 1.0 }, { 0.0, 0.5, 1.0, 0.5 },
+    { 0.3, 0.3, 0.3, 0.3 } };
+  for (const auto& viewport : viewports)
+  {
+    view.Renderer->SetViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
+    view.Window->Render();
+    int width = 0, height = 0, origin[2];
+    view.Renderer->GetTiledSizeAndOrigin(&width, &height, origin, origin + 1);
+    vtkNew<vtkImageData> result;
+    const bool hasImage = mapper->GetResultImage(result);
+    const vtkIdType pixels = hasImage ? result->GetNumberOfPoints() : 0;
+    std::cout << kind << ", viewport " << width << " x " << height << ": "
+              << (errors->GetError() || errors->GetWarning() ? errors->GetErrorMessage()
+                                                             : "no error")
+              << ", image of " << pixels << " pixels\n";
+    if (width * height != 0)
+    {
+      std::cerr << kind << ": the viewport was meant to be empty\n";
+      ok = false;
+    }
+    if (errors->GetError() || errors->GetWarning() || pixels != 0)
+    {
+      std::cerr << kind << ": a zero-size viewport gave an error or an image\n";
+      ok = false;
+    }
+    errors->Clear();
+  }
+  view.Renderer->SetViewport(0.0, 0.0, 1.0, 1.0);
+  view.Window->Render();
+  vtkNew<vtkImageData> result;
+  const bool shown = mapper->GetResultImage(result) && result->GetNumberOfPoints() == 64 * 64 &&
+    result->GetPointData()->GetArray("RGBA")->GetRange(3)[1] > 0.1;
+  if (!shown || errors->GetError())
+  {
+    std::cerr << kind << ": the restored viewport does not show the volume\n";
+    ok = false;
+  }
+  return ok;
+}
 }
 
 int TestAdaptiveVolumeMapperHardCases(int, char*[])
@@ -173,5 +239,7 @@ int TestAdaptiveVolumeMapperHardCases(int, char*[])
   }
   std::cout << "grazing against 1e-9 off the face: largest difference " << largest << "\n";
   ok &= largest <= 5e-7;
+  ok &= ZeroSizeViewports(false);
+  ok &= ZeroSizeViewports(true);
   return ok ? 0 : 1;
 }
