@@ -6,7 +6,6 @@
 #include "vtkColorTransferFunction.h"
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
-#include "vtkDataSetReader.h"
 #include "vtkExtentTranslator.h"
 #include "vtkExtractVOI.h"
 #include "vtkImageReader2.h"
@@ -14,9 +13,13 @@
 #include "vtkNIFTIImageReader.h"
 #include "vtkNew.h"
 #include "vtkNrrdReader.h"
+#include "vtkObjectFactory.h"
+#include "vtkOutputWindow.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
+#include "vtkSmartPointer.h"
 #include "vtkStructuredPoints.h"
+#include "vtkStructuredPointsReader.h"
 #include "vtkXMLDataElement.h"
 #include "vtkXMLImageDataReader.h"
 #include "vtkXMLUtilities.h"
@@ -32,6 +35,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -283,6 +287,52 @@ public:
     }
   }
   std::string Text;
+};
+
+/// Installed while a reader runs: records the first error or warning VTK
+/// reports through its output window. Warnings of VTK's templated read
+/// loops ("File operation failed") are generic, tied to no object, so no
+/// observer on the reader sees them. Not passed on: VTK's logger has
+/// printed the message already, and the error thrown carries it. Another
+/// thread's message during a read would count as the reader's: a spurious
+/// error, never a silently wrong volume.
+class RecordingOutputWindow : public vtkOutputWindow
+{
+public:
+  static RecordingOutputWindow* New();
+  vtkTypeMacro(RecordingOutputWindow, vtkOutputWindow);
+  void DisplayErrorText(const char* text) override { this->Record(text); }
+  void DisplayWarningText(const char* text) override { this->Record(text); }
+  void DisplayGenericWarningText(const char* text) override { this->Record(text); }
+  std::string Text;
+
+private:
+  void Record(const char* text)
+  {
+    if (this->Text.empty() && text)
+    {
+      this->Text = text;
+    }
+  }
+};
+vtkStandardNewMacro(RecordingOutputWindow);
+
+/// Puts `window` in place of VTK's output window, and the previous one
+/// back at the end of the scope.
+class OutputWindowScope
+{
+public:
+  explicit OutputWindowScope(vtkOutputWindow* window)
+    : Previous(vtkOutputWindow::GetInstance())
+  {
+    vtkOutputWindow::SetInstance(window);
+  }
+  ~OutputWindowScope() { vtkOutputWindow::SetInstance(this->Previous); }
+  OutputWindowScope(const OutputWindowScope&) = delete;
+  OutputWindowScope& operator=(const OutputWindowScope&) = delete;
+
+private:
+  vtkSmartPointer<vtkOutputWindow> Previous;
 };
 
 [[noreturn]] void FailVolume(const std::string& file, const std::string& what)
@@ -638,20 +688,28 @@ vtkSmartPointer<vtkImageData> ReadZfp(
 }
 
 /// Runs a VTK reader and returns its image, or throws with the reader's
-/// first error.
+/// first error or warning. VTK's readers report a file shorter than its
+/// header says as a warning ("Error reading binary data!", "File operation
+/// failed") and go on with whatever was in memory: an image that would
+/// render silently wrong.
 template <typename Reader>
 vtkSmartPointer<vtkImageData> RunReader(Reader* reader, const std::string& file)
 {
   FileSize(file); // names a missing file before the reader's own message does
   vtkNew<ReaderErrors> errors;
   reader->AddObserver(vtkCommand::ErrorEvent, errors);
+  reader->AddObserver(vtkCommand::WarningEvent, errors);
   reader->SetFileName(file.c_str());
-  reader->Update();
-  vtkImageData* image = vtkImageData::SafeDownCast(reader->GetOutputDataObject(0));
-  if (!errors->Text.empty())
+  vtkNew<RecordingOutputWindow> generic;
   {
-    std::string text = errors->Text;
-    text.erase(std::remove(text.begin(), text.end(), '\n'), text.end());
+    const OutputWindowScope scope(generic);
+    reader->Update();
+  }
+  vtkImageData* image = vtkImageData::SafeDownCast(reader->GetOutputDataObject(0));
+  if (!errors->Text.empty() || !generic->Text.empty())
+  {
+    std::string text = errors->Text.empty() ? generic->Text : errors->Text;
+    std::replace(text.begin(), text.end(), '\n', ' ');
     FailVolume(file, "the reader failed: " + text);
   }
   if (!image || image->GetNumberOfPoints() == 0)
@@ -661,6 +719,175 @@ vtkSmartPointer<vtkImageData> RunReader(Reader* reader, const std::string& file)
   auto copy = vtkSmartPointer<vtkImageData>::New();
   copy->ShallowCopy(image);
   return copy;
+}
+
+/// MetaImage's reader (metaIO) reads a data file shorter than DimSize and
+/// ElementType need with no VTK error or warning (it prints "data not read
+/// completely" and keeps what was in memory), so the length of uncompressed
+/// data is checked here: in the data file the header names (after its
+/// HeaderSize), or after the header for ElementDataFile = LOCAL. Lists and
+/// file patterns (one file per slice) and compressed data are left to the
+/// reader.
+void CheckMetaImageData(const std::string& file, vtkImageData* image)
+{
+  std::ifstream in(file, std::ios::binary);
+  std::string line, dataFile;
+  bool compressed = false;
+  long long headerSize = 0;
+  while (dataFile.empty() && std::getline(in, line))
+  {
+    const std::size_t eq = line.find('=');
+    if (eq == std::string::npos)
+    {
+      continue;
+    }
+    auto trim = [](std::string t)
+    {
+      const std::size_t b = t.find_first_not_of(" \t\r");
+      const std::size_t e = t.find_last_not_of(" \t\r");
+      return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
+    };
+    const std::string key = trim(line.substr(0, eq));
+    const std::string value = trim(line.substr(eq + 1));
+    if (key == "CompressedData")
+    {
+      compressed = value == "True" || value == "true" || value == "1";
+    }
+    else if (key == "HeaderSize")
+    {
+      headerSize = std::atoll(value.c_str());
+    }
+    else if (key == "ElementDataFile")
+    {
+      dataFile = value;
+    }
+  }
+  vtkDataArray* scalars = image->GetPointData()->GetScalars();
+  if (compressed || dataFile.empty() || !scalars || dataFile.find('%') != std::string::npos ||
+    dataFile.rfind("LIST", 0) == 0)
+  {
+    return;
+  }
+  const std::uintmax_t needed = static_cast<std::uintmax_t>(scalars->GetNumberOfValues()) *
+    static_cast<std::uintmax_t>(scalars->GetDataTypeSize());
+  std::uintmax_t available = 0;
+  std::string where;
+  if (dataFile == "LOCAL")
+  {
+    const std::streamoff end = in.tellg();
+    available = end < 0 ? 0 : FileSize(file) - static_cast<std::uintmax_t>(end);
+    where = "after its header";
+  }
+  else
+  {
+    const fs::path path = fs::path(dataFile).is_absolute()
+      ? fs::path(dataFile)
+      : fs::path(file).parent_path() / dataFile;
+    const std::uintmax_t size = FileSize(path.string());
+    available = headerSize > 0
+      ? (size > static_cast<std::uintmax_t>(headerSize) ? size - headerSize : 0)
+      : size;
+    where = "in its data file '" + path.string() + "'";
+  }
+  if (available < needed)
+  {
+    FailVolume(file,
+      "has " + std::to_string(available) + " bytes of data " + where + ", but its DimSize and " +
+        "ElementType need " + std::to_string(needed) +
+        ": the data is truncated or the header is wrong");
+  }
+}
+
+/// VTK's XML image reader fills only the points its pieces hold: a
+/// WholeExtent larger than its pieces (a damaged header) reads with no
+/// error as an image whose other points are whatever was in memory. So the
+/// pieces' cells must add up to the whole extent's (structured pieces
+/// share faces, not cells), each inside it. Scans the file's text for the
+/// attributes VTK's writers write (`WholeExtent="..."`, `<Piece
+/// Extent="..."`), without decoding the data; a file written otherwise is
+/// left to the reader.
+void CheckXMLImagePieces(const std::string& file)
+{
+  std::ifstream in(file, std::ios::binary);
+  const std::string wholeKey = "WholeExtent=\"", pieceKey = "<Piece Extent=\"";
+  std::vector<std::array<long long, 6>> found; // the whole extent first, then the pieces
+  bool haveWhole = false;
+  std::string window;
+  std::vector<char> chunk(1 << 20);
+  for (;;)
+  {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    const std::streamsize got = in.gcount();
+    if (got <= 0)
+    {
+      break;
+    }
+    window.append(chunk.data(), static_cast<std::size_t>(got));
+    std::size_t consumed = 0;
+    for (;;)
+    {
+      const std::string& key = haveWhole ? pieceKey : wholeKey;
+      const std::size_t at = window.find(key, consumed);
+      const std::size_t end =
+        at == std::string::npos ? std::string::npos : window.find('"', at + key.size());
+      if (end == std::string::npos)
+      {
+        // Keep a tail that may hold the start of a key split across chunks.
+        consumed = at != std::string::npos
+          ? at
+          : (window.size() > 64 ? std::max(consumed, window.size() - 64) : consumed);
+        break;
+      }
+      std::array<long long, 6> e{};
+      std::istringstream numbers(window.substr(at + key.size(), end - at - key.size()));
+      for (long long& v : e)
+      {
+        numbers >> v;
+      }
+      if (!numbers)
+      {
+        return; // not VTK's own layout: the reader's business
+      }
+      found.push_back(e);
+      haveWhole = true;
+      consumed = end;
+    }
+    window.erase(0, consumed);
+  }
+  if (found.size() < 2)
+  {
+    return;
+  }
+  auto cells = [](const std::array<long long, 6>& e)
+  {
+    long long n = 1;
+    for (int a = 0; a < 3; ++a)
+    {
+      n *= std::max(1LL, e[2 * a + 1] - e[2 * a]);
+    }
+    return n;
+  };
+  const std::array<long long, 6>& whole = found.front();
+  long long covered = 0;
+  for (std::size_t p = 1; p < found.size(); ++p)
+  {
+    const std::array<long long, 6>& e = found[p];
+    for (int a = 0; a < 3; ++a)
+    {
+      if (e[2 * a] < whole[2 * a] || e[2 * a + 1] > whole[2 * a + 1] || e[2 * a] > e[2 * a + 1])
+      {
+        FailVolume(file, "piece " + std::to_string(p - 1) + " lies outside its WholeExtent");
+      }
+    }
+    covered += cells(e);
+  }
+  if (covered != cells(whole))
+  {
+    FailVolume(file,
+      "its pieces hold " + std::to_string(covered) + " cells, its WholeExtent " +
+        std::to_string(cells(whole)) + ": the file is damaged (the points no piece holds would " +
+        "be read as whatever was in memory)");
+  }
 }
 
 // InVesalius 3 projects: a gzip'd tar with main.plist (the matrix's dtype,
@@ -1051,18 +1278,22 @@ vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v, const int* 
   }
   else if (v.Format == "vtk")
   {
-    vtkNew<vtkDataSetReader> reader;
+    // Structured points itself, not vtkDataSetReader: that one reads
+    // through an inner reader whose warnings it does not pass on.
+    vtkNew<vtkStructuredPointsReader> reader;
     image = RunReader(reader.GetPointer(), v.File);
   }
   else if (v.Format == "vti")
   {
     vtkNew<vtkXMLImageDataReader> reader;
     image = RunReader(reader.GetPointer(), v.File);
+    CheckXMLImagePieces(v.File);
   }
   else if (v.Format == "mhd")
   {
     vtkNew<vtkMetaImageReader> reader;
     image = RunReader(reader.GetPointer(), v.File);
+    CheckMetaImageData(v.File, image);
   }
   else if (v.Format == "nrrd")
   {

@@ -232,6 +232,75 @@ int TestSceneFile(int argc, char* argv[])
         &image);
       Check(error == "" && SameVolume(image, file), std::string(file) + " reads back: " + error);
     }
+    // Damaged files of each of VTK's formats: an error naming the file,
+    // never a volume with what happened to be in memory. VTK's readers
+    // report a short file as a warning, some of them (the legacy and NRRD
+    // readers' read loops) as a generic one, and MetaImage's not at all.
+    vtkNew<vtkMetaImageWriter> local;
+    local->SetInputData(volume);
+    local->SetFileName((temp + "/v.mha").c_str()); // the data after the header (LOCAL)
+    local->SetCompression(false);
+    local->Write();
+    auto contents = [&](const std::string& file)
+    {
+      std::ifstream in(temp + "/" + file, std::ios::binary);
+      return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    };
+    struct Damage
+    {
+      std::string Name;     // the damaged file written
+      std::string Contents; // its bytes
+    };
+    std::vector<Damage> damaged;
+    for (const char* file : { "v.vtk", "v.vti", "v.mha", "v.nii.gz", "v.nrrd" })
+    {
+      const std::string whole = contents(file);
+      const std::string ext = std::string(file).substr(1);
+      damaged.push_back({ "half" + ext, whole.substr(0, whole.size() / 2) });
+      damaged.push_back({ "garbage" + ext, std::string(whole.size(), '\x5a') });
+      if (std::string(file) != "v.nii.gz") // see below
+      {
+        damaged.push_back({ "short" + ext, whole.substr(0, whole.size() - 7) });
+      }
+    }
+    damaged.push_back(
+      { "dims.vtk", Replace(contents("v.vtk"), "DIMENSIONS 11 4 3", "DIMENSIONS 11 4 9") });
+    damaged.push_back({ "dims.vti",
+      Replace(contents("v.vti"), "WholeExtent=\"0 10 0 3 0 2\"", "WholeExtent=\"0 10 0 3 0 8\"") });
+    damaged.push_back(
+      { "dims.nrrd", Replace(contents("v.nrrd"), "sizes: 11 4 3", "sizes: 11 4 9") });
+    damaged.push_back(
+      { "dims.mhd", Replace(contents("v.mhd"), "DimSize = 11 4 3", "DimSize = 11 4 9") });
+    // The raw file a MetaImage header names, cut short.
+    const std::string raw = contents("v.raw");
+    Write(temp + "/short-data.raw", raw.substr(0, raw.size() - 2));
+    damaged.push_back({ "short-data.mhd",
+      Replace(contents("v.mhd"), "ElementDataFile = v.raw", "ElementDataFile = short-data.raw") });
+    for (const Damage& d : damaged)
+    {
+      Write(temp + "/" + d.Name, d.Contents);
+      // .mha is MetaImage with its data after the header; SCENES.md names
+      // no extension for it, so the format is given.
+      const bool mha = d.Name.size() > 4 && d.Name.substr(d.Name.size() - 4) == ".mha";
+      ExpectError("damaged-" + d.Name,
+        SceneText("{\"file\": \"" + d.Name + "\"" + (mha ? ", \"format\": \"mhd\"" : "") + "}"),
+        { d.Name }, temp);
+    }
+    {
+      // A gzip stream that lacks only its trailer (checksum and length)
+      // still holds every value: it reads the same volume, or fails naming
+      // the file.
+      const std::string whole = contents("v.nii.gz");
+      Write(temp + "/no-trailer.nii.gz", whole.substr(0, whole.size() - 7));
+      vtkSmartPointer<vtkImageData> image;
+      const std::string error = LoadError(
+        Write(temp + "/no-trailer.json", SceneText("{\"file\": \"no-trailer.nii.gz\"}")), &image);
+      Check((error.empty() && SameVolume(image, "no-trailer.nii.gz")) ||
+          error.find("no-trailer.nii.gz") != std::string::npos,
+        "a gzip'd NIfTI without its trailer reads the same volume or fails naming the file: " +
+          error);
+    }
+
     // Overrides of the file's own geometry, and a type check.
     vtkSmartPointer<vtkImageData> image;
     Check(LoadError(Write(temp + "/override.json",
