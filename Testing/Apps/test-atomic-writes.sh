@@ -9,7 +9,8 @@
 #   tests run as root, for whom permissions do not fail a write);
 # - a short write: a file-size limit (ulimit -f, with SIGXFSZ ignored so
 #   that write() fails with EFBIG, as it does on a full disk) below the size
-#   of the file being written.
+#   of the file being written: the patch files, the PNG, the EXR, the patch
+#   index and the patch report, each alone.
 # Each must exit non-zero with an error naming the path, leave the first
 # run's files byte for byte, and leave no temporary file behind.
 #
@@ -85,6 +86,21 @@ expect_failure "patch files cut short" "$temp/patches" \
   limited 1 "$renderer" "${second[@]}" --partition paper --write-patches "$temp/patches.json"
 expect_failure "PNG cut short" "$temp/image.png" \
   limited 1 "$renderer" "${second[@]}" --output "$temp/image"
+# The small files, each cut short alone. A run of finer patches (4 cells)
+# with a tiny image: every patch file and both images stay under 4 KiB,
+# while the patch index (JSON, written before the collection) and the
+# report (CSV) are tens of KB. So a 4 KiB limit fails the index after the
+# patch files were written (they must go again), and without patches, the
+# report after the image. (The .vtpd collection, written last, through
+# the same atomic write, is not smaller than the index: no limit fails it
+# alone.)
+small=(--scene ml --points 24 --size 16x16 --threads 1 --sampling uniform --partition paper
+  --partition-patch-size 4)
+expect_failure "patch index (JSON) cut short" "$temp/patches.json" \
+  limited 4 "$renderer" "${small[@]}" --output "$scratch/small" --write-patches "$temp/patches.json"
+expect_failure "patch report (CSV) cut short" "$temp/report.csv" \
+  limited 4 "$renderer" "${small[@]}" --output "$scratch/small" --patch-report "$temp/report.csv"
+
 png=$(stat -c %s "$temp/image.png") exr=$(stat -c %s "$temp/image.exr")
 blocks=$(((png + 1023) / 1024 + 1))
 if [ $((blocks * 1024)) -lt "$exr" ]; then
