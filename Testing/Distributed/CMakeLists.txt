@@ -139,6 +139,13 @@ foreach(np 1 2 3)
     list(APPEND patch_file_tests MPI.PatchFiles.np${np}.${mode})
   endforeach()
 endforeach()
+# Process counts that do not match: written on np - 1, read on np and 1.
+foreach(np 2 3)
+  add_test(NAME MPI.PatchFiles.np${np}.recount
+    COMMAND ${mpirun} -np ${np} $<TARGET_FILE:apvPatchFilesTest> --mode recount
+      --dir "${CMAKE_CURRENT_BINARY_DIR}/Temporary/patch-files")
+  list(APPEND patch_file_tests MPI.PatchFiles.np${np}.recount)
+endforeach()
 set_tests_properties(${patch_file_tests} PROPERTIES LABELS mpi TIMEOUT 120)
 set_tests_properties(MPI.PatchFiles.np2.roundtrip PROPERTIES FIXTURES_SETUP apv_patch_files)
 

@@ -8,6 +8,9 @@
 //   whole volume.
 // series: three time steps, each with its metadata; the reader serves the
 //   step of the requested time.
+// recount: patches written by fewer processes than read them (and read by
+//   one process alone): each patch read by exactly one, rendering as the
+//   whole volume.
 // bad: missing, truncated and corrupt metadata, metadata that do not match
 //   the data, missing and truncated patch files, and a failed write: each a
 //   clear error on every process (naming the file), and a failed write
@@ -33,6 +36,7 @@
 #include "vtkPartitionedDataSet.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
+#include "vtkProcessGroup.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSmartPointer.h"
@@ -43,6 +47,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -365,7 +370,104 @@ int main(int argc, char* argv[])
     controller->Barrier();
     check(Listing(dir) == before, "a failed write leaves every previous file as it was");
   }
-  else
+  else if (mode == "recount")
+  {
+    // Patches written by one number of processes and read by another: the
+    // reader assigns them anew for its own processes. Written by the first
+    // ranks - 1 processes (one on 2), read by all and by process 0 alone.
+    const int writers = std::max(1, ranks - 1);
+    vtkNew<vtkProcessGroup> group;
+    group->Initialize(controller);
+    group->RemoveAllProcessIds();
+    for (int r = 0; r < writers; ++r)
+      group->AddProcessId(r);
+    vtkSmartPointer<vtkMultiProcessController> some;
+    some.TakeReference(controller->CreateSubController(group));
+    if (some)
+    {
+      auto partitioner = vtkSmartPointer<vtkEntropyPartitioner>::New();
+      partitioner->SetController(some);
+      partitioner->SetInputDataObject(Piece(Volume(1.0), rank, writers));
+      partitioner->SetPatchSize(10);
+      partitioner->SetAssignmentMethod(vtkEntropyPartitioner::LPT_ASSIGNMENT);
+      partitioner->Update();
+      vtkNew<vtkEntropyPatchWriter> writer;
+      Errors errors(writer);
+      writer->SetController(some);
+      writer->SetInputConnection(partitioner->GetOutputPort());
+      writer->SetFileName(index.c_str());
+      writer->Write();
+      check(std::string(writer->GetLastError()).empty(),
+        "the write on " + std::to_string(writers) + " processes succeeds");
+    }
+    controller->Barrier();
+    // Every patch read by exactly one process, whatever the count.
+    auto readOn = [&](vtkMultiProcessController* readers, int count)
+    {
+      auto reader = read(index);
+      reader->SetController(readers);
+      Errors errors(reader);
+      reader->Update();
+      check(errors.Text.empty(), "read on " + std::to_string(count) + ": " + errors.Text);
+      std::vector<int> mine;
+      vtkPartitionedDataSet* out = reader->GetOutput();
+      for (unsigned int p = 0; p < out->GetNumberOfPartitions(); ++p)
+        mine.push_back(out->GetMetaData(p)->Get(vtkEntropyPartitioner::PATCH_ID()));
+      vtkIdType n = vtkIdType(mine.size());
+      std::vector<vtkIdType> counts(std::size_t(count), 0);
+      readers->Gather(&n, counts.data(), 1, 0);
+      std::vector<vtkIdType> offsets(std::size_t(count), 0);
+      vtkIdType total = 0;
+      for (int r = 0; r < count; ++r)
+      {
+        offsets[std::size_t(r)] = total;
+        total += counts[std::size_t(r)];
+      }
+      std::vector<int> all(std::size_t(std::max<vtkIdType>(total, 1)), -1);
+      readers->GatherV(mine.data(), all.data(), n, counts.data(), offsets.data(), 0);
+      if (readers->GetLocalProcessId() == 0)
+      {
+        all.resize(std::size_t(total));
+        std::sort(all.begin(), all.end());
+        bool once = total == reader->GetNumberOfPatches();
+        for (vtkIdType i = 0; once && i < total; ++i)
+          once = all[std::size_t(i)] == int(i);
+        check(once,
+          "written on " + std::to_string(writers) + ", read on " + std::to_string(count) +
+            ": each of the " + std::to_string(reader->GetNumberOfPatches()) +
+            " patches read by exactly one process (" + std::to_string(total) + " read)");
+        std::printf("written on %d processes, read on %d: %lld patch reads of %d patches\n",
+          writers, count, static_cast<long long>(total), reader->GetNumberOfPatches());
+      }
+      return reader;
+    };
+    auto everyone = readOn(controller, ranks);
+    // They render together as the whole volume does alone.
+    const std::vector<float> image = Render(everyone->GetOutputPort(), nullptr, controller);
+    vtkNew<vtkProcessGroup> first;
+    first->Initialize(controller);
+    first->RemoveAllProcessIds();
+    first->AddProcessId(0);
+    vtkSmartPointer<vtkMultiProcessController> alone;
+    alone.TakeReference(controller->CreateSubController(first));
+    if (alone)
+    {
+      readOn(alone, 1);
+      const std::vector<float> reference = Render(nullptr, Volume(1.0), nullptr);
+      double sum = 0.0;
+      for (std::size_t i = 0; i < std::min(image.size(), reference.size()); ++i)
+        sum += (image[i] - reference[i]) * (image[i] - reference[i]);
+      const double rms = image.size() == reference.size() && !image.empty()
+        ? std::sqrt(sum / double(image.size()))
+        : INFINITY;
+      std::printf("rendered on %d processes: rms %g from the whole volume alone\n", ranks, rms);
+      check(rms <= 2e-4,
+        "written on " + std::to_string(writers) + ", read and rendered on " +
+          std::to_string(ranks) + ": rms " + std::to_string(rms) + " from the whole volume");
+    }
+    controller->Barrier();
+  }
+  else if (mode == "bad")
   {
     auto partitioner = partition(1.0);
     check(write(partitioner, index).empty(), "the write succeeds");
@@ -440,6 +542,10 @@ int main(int argc, char* argv[])
     controller->Barrier();
     e = readError(index);
     check(e.find("missing") != std::string::npos, "a missing patch file is named: " + e);
+  }
+  else
+  {
+    check(false, "unknown --mode " + mode);
   }
 
   int total = 0;
