@@ -231,6 +231,9 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   vtkSmartPointer<vtkMultiProcessController> Controller;
   vtkSmartPointer<vtkDistributedVolumeFrame> Frame;
   int RanksOnThisNode = 1;
+  // The cells held and the cells of the box of the last input with holes
+  // warned about (once per input).
+  std::array<long long, 2> LastHolesWarned{ -1, -1 };
   double WholeBounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
   // SetWholeVolumeBounds: the caller's whole volume, used by GetBounds.
   bool HasGivenBounds = false;
@@ -1064,6 +1067,23 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
             this->ArrayId, this->ArrayName, cellFlag);
         });
       impl.RanksOnThisNode = whole.RanksOnThisNode;
+      // Holes are legitimate for a volume of scattered blocks, but they are
+      // also what a missing piece looks like: said once per input that has
+      // them, on process 0.
+      const long long box =
+        static_cast<long long>(whole.Cells[0]) * whole.Cells[1] * whole.Cells[2];
+      const std::array<long long, 2> holes{ whole.CellsHeld, box };
+      const bool first = !impl.Controller || impl.Controller->GetLocalProcessId() == 0;
+      if (whole.CellsHeld < box && first && holes != impl.LastHolesWarned)
+      {
+        vtkWarningMacro("The " << whole.NumberOfBlocks << " blocks of the "
+                               << (impl.Controller ? impl.Controller->GetNumberOfProcesses() : 1)
+                               << " processes hold " << whole.CellsHeld << " of the " << box
+                               << " cells of their bounding box: the rest renders empty. If the "
+                                  "data is one volume cut into pieces, a piece is missing (were "
+                                  "they cut for another number of processes?)");
+      }
+      impl.LastHolesWarned = holes;
       this->DistributedCompositingInUse = this->DistributedCompositing == AUTOMATIC_COMPOSITING
         ? (whole.EveryProcessIsOneBox ? IMAGE_COMPOSITING : PACKAGE_COMPOSITING)
         : this->DistributedCompositing;

@@ -393,6 +393,11 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
     }
     whole.Cells[a] = static_cast<int>(highest[a]);
   }
+  whole.CellsHeld = 0;
+  for (const Gathered& g : gathered)
+  {
+    whole.CellsHeld += static_cast<long long>(g.Info.Cells[0]) * g.Info.Cells[1] * g.Info.Cells[2];
+  }
   // No two blocks share a cell. Shared faces: where one block's upper face
   // is another's lower face, over a piece of positive area.
   std::vector<std::array<bool, 3>> shared(gathered.size(), { false, false, false });

@@ -71,6 +71,10 @@ public:
     /// Processes of the frame on this host (for the thread count).
     int RanksOnThisNode;
     int ScalarType;
+    /// Cells the blocks hold, over every process: fewer than the box of
+    /// Cells where no block holds a part of it (a volume with holes, or a
+    /// piece missing: data cut for another number of processes).
+    long long CellsHeld;
     /// Blocks over all processes, and on this one.
     int NumberOfBlocks;
     int NumberOfLocalBlocks;

@@ -39,7 +39,11 @@ add_test(NAME MPI.BadInput.imagesOfScatteredBlocks
 # Empty cases: a process without a block (3 blocks on 4 processes), rays
 # that miss (most of the image), and a volume made transparent.
 add_test(NAME MPI.AProcessWithoutBlocks
-  COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvDistributedTest> --blocks 3)
+  COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvDistributedTest> --blocks 3 --frames 2)
+# A hole: block 4 of 12 missing, as when a piece was cut for another
+# number of processes: it renders, and process 0 warns once.
+add_test(NAME MPI.AHoleInTheVolume
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --drop 4 --frames 2)
 add_test(NAME MPI.TransparentVolume
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --transparent 1)
 # Bad input on one process is an error on every process, and no hang.

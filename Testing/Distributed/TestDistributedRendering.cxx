@@ -4,7 +4,7 @@
 // Process 0 then renders the same blocks alone, and the whole volume alone,
 // and compares:
 //   apvDistributedTest [--package samples|fragments] [--sampling adaptive|uniform]
-//     [--input blocks|pieces] [--blocks N] [--frames N] [--transparent]
+//     [--input blocks|pieces] [--blocks N] [--drop B] [--frames N] [--transparent]
 //     [--bad spacing|overlap|huge|images|none] [--compositing auto|packages|images]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
@@ -48,6 +48,8 @@ struct Options
   std::string Compositing = "auto";
   std::string Dump; ///< where rank 0 writes frame 0 as raw float RGBA, for debugging
   int Blocks = 12;
+  // A block left out of the cut (-1: none): a hole in the volume.
+  int Drop = -1;
   int Frames = 1;
   bool Transparent = false;
 };
@@ -120,6 +122,8 @@ struct Render
   vtkNew<vtkAdaptivePreintegratedVolumeMapper> Mapper;
   vtkNew<vtkVolume> Volume;
   int Errors = 0;
+  // Warnings about blocks that leave holes in their bounding box.
+  int HoleWarnings = 0;
   // The mapper's progress values, one list per frame.
   std::vector<std::vector<double>> Progress;
 
@@ -176,6 +180,16 @@ struct Render
         std::fprintf(stderr, "error: %s\n", message ? static_cast<const char*>(message) : "");
       });
     this->Mapper->AddObserver(vtkCommand::ErrorEvent, onError);
+    vtkNew<vtkCallbackCommand> onWarning;
+    onWarning->SetClientData(&this->HoleWarnings);
+    onWarning->SetCallback(
+      [](vtkObject*, unsigned long, void* count, void* message)
+      {
+        const std::string text = message ? static_cast<const char*>(message) : "";
+        std::fprintf(stderr, "warning: %s\n", text.c_str());
+        *static_cast<int*>(count) += text.find("cells of their bounding box") != std::string::npos;
+      });
+    this->Mapper->AddObserver(vtkCommand::WarningEvent, onWarning);
     vtkNew<vtkCallbackCommand> onProgress;
     onProgress->SetClientData(&this->Progress);
     onProgress->SetCallback(
@@ -295,6 +309,8 @@ int main(int argc, char* argv[])
       o.Dump = value;
     else if (key == "--blocks")
       o.Blocks = std::atoi(value.c_str());
+    else if (key == "--drop")
+      o.Drop = std::atoi(value.c_str());
     else if (key == "--frames")
       o.Frames = std::atoi(value.c_str());
     else if (key == "--transparent")
@@ -308,7 +324,25 @@ int main(int argc, char* argv[])
   }
 
   const double spacing[3] = { 0.9, 1.1, 1.0 };
-  const std::vector<std::array<int, 6>> extents = BlockExtents(o.Blocks);
+  std::vector<std::array<int, 6>> extents = BlockExtents(o.Blocks);
+  if (o.Drop >= 0 && o.Drop < int(extents.size()))
+  {
+    extents.erase(extents.begin() + o.Drop);
+  }
+  // Whether the blocks leave part of their bounding box empty.
+  long long held = 0;
+  std::array<int, 6> box = extents.front();
+  for (const std::array<int, 6>& e : extents)
+  {
+    held += static_cast<long long>(e[1] - e[0]) * (e[3] - e[2]) * (e[5] - e[4]);
+    for (int a = 0; a < 3; ++a)
+    {
+      box[2 * a] = std::min(box[2 * a], e[2 * a]);
+      box[2 * a + 1] = std::max(box[2 * a + 1], e[2 * a + 1]);
+    }
+  }
+  const bool holes =
+    held < static_cast<long long>(box[1] - box[0]) * (box[3] - box[2]) * (box[5] - box[4]);
   int failures = 0;
   auto check = [&](bool ok, const std::string& what)
   {
@@ -397,6 +431,12 @@ int main(int argc, char* argv[])
   else
   {
     check(distributed.Errors == 0, "no error");
+    // Blocks that leave holes in their bounding box are said once, on
+    // process 0, whatever the number of frames; a whole box not at all.
+    const int expectedWarnings = rank == 0 && o.Input == "blocks" && holes ? 1 : 0;
+    check(distributed.HoleWarnings == expectedWarnings,
+      std::to_string(distributed.HoleWarnings) + " warnings about holes in the volume, " +
+        std::to_string(expectedWarnings) + " expected");
     const std::string progress = distributed.ProgressProblem();
     check(progress.empty(),
       "progress goes from 0 to 1 through the phases" +
