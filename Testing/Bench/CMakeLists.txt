@@ -15,6 +15,13 @@ add_test(NAME Bench.Core
     --benchmark_out=${PROJECT_BINARY_DIR}/bench/core.json --benchmark_out_format=json)
 set_tests_properties(Bench.Core PROPERTIES LABELS bench TIMEOUT 600)
 
+# The Python scripts' atomic result files (atomic_write.py): what each helper
+# writes, a folder that is a file, and writes cut short by a 1 KiB file size
+# limit (EFBIG, as on a full disk). Needs nothing built.
+add_test(NAME Bench.AtomicWrites
+  COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/test_atomic_write.py")
+set_tests_properties(Bench.AtomicWrites PROPERTIES LABELS bench TIMEOUT 120)
+
 # The partition study's simulator (Testing/Bench/bench_partition.py): the
 # core's assignment applied to measured per-patch costs.
 add_executable(apvSimulateAssignment apvSimulateAssignment.cxx)

@@ -30,12 +30,13 @@ Writes OUT/README.md, OUT/distributed.json and OUT/distributed.png.
 
 import argparse
 import datetime
-import json
 import os
 import platform
 import statistics
 import subprocess
 import sys
+
+from atomic_write import save_figure, write_json, write_text
 
 PATHS = [
     ("samples", "packages", "samples"),
@@ -169,7 +170,7 @@ def plot(o, results, scenes, counts):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(o.out, "distributed.png"), dpi=110)
+    save_figure(fig, os.path.join(o.out, "distributed.png"), dpi=110)
 
 
 def main():
@@ -272,12 +273,9 @@ def main():
                              f"{v['imbalance']:.2f} (measured at K = {v['imbalance_at']}).")
             lines.append("")
     lines += ["![frame time and the slowest process's sampling time against the process count](distributed.png)", ""]
-    with open(os.path.join(o.out, "README.md.tmp"), "w") as f:
-        f.write("\n".join(lines))
-    os.replace(os.path.join(o.out, "README.md.tmp"), os.path.join(o.out, "README.md"))
-    with open(os.path.join(o.out, "distributed.json.tmp"), "w") as f:
-        json.dump({f"{s}|{k}|{p}": r for (s, k, p), r in results.items()}, f, indent=1)
-    os.replace(os.path.join(o.out, "distributed.json.tmp"), os.path.join(o.out, "distributed.json"))
+    write_text(os.path.join(o.out, "README.md"), "\n".join(lines))
+    write_json(os.path.join(o.out, "distributed.json"), {f"{s}|{k}|{p}": r for (s, k, p), r in results.items()},
+               indent=1)
     plot(o, results, scenes, counts)
     log(f"wrote {os.path.join(o.out, 'README.md')}")
 

@@ -29,6 +29,8 @@ import subprocess
 import sys
 import tempfile
 
+from atomic_write import write_text
+
 EFFECTS = {
     "plain": {},
     "lit": {"shade": True, "ambient": 0.2, "diffuse": 0.7, "specular": 0.3, "specular_power": 20.0},
@@ -135,10 +137,7 @@ def main():
     os.makedirs(o.out, exist_ok=True)
     for path, text in ((os.path.join(o.out, "effects.md"), "\n".join(lines) + "\n"),
                        (os.path.join(o.out, "effects.json"), json.dumps(summary, indent=1) + "\n")):
-        tmp = path + ".tmp"
-        with open(tmp, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
+        write_text(path, text)
     print("\n".join(lines))
 
 

@@ -22,6 +22,8 @@ import re
 import subprocess
 import sys
 
+from atomic_write import save_figure, write_json, write_text
+
 
 def run(renderer, scene, file, out, size, threads, repeat, args):
     cmd = [renderer, "--scene", scene, "--size", size, "--threads", str(threads),
@@ -68,7 +70,7 @@ def plot(results, scene, threads, path):
     ax.set_title(f"{scene}: accuracy against time ({threads} threads)")
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 def main():
@@ -145,9 +147,9 @@ def main():
         results.append(r)
     for r in results:
         r["rmse"] = rmse(r["png"], reference["png"])
-    with open(os.path.join(o.out, "frame-time.json"), "w") as f:
-        json.dump({"scene": o.scene, "size": o.size, "threads": o.threads, "repeat": o.repeat,
-                   "rounds": o.rounds, "reference": reference, "results": results}, f, indent=2)
+    write_json(os.path.join(o.out, "frame-time.json"),
+               {"scene": o.scene, "size": o.size, "threads": o.threads, "repeat": o.repeat, "rounds": o.rounds,
+                "reference": reference, "results": results}, indent=2)
     lines = [f"Scene {o.scene}, {o.size} pixels, {o.threads} threads; frame time: median over {o.rounds} "
              f"interleaved rounds of the median of {o.repeat} frames, spread from the lowest to the highest "
              f"round; RMSE of RGB in [0, 1] against our uniform render at 1/8 voxel.", "",
@@ -156,8 +158,7 @@ def main():
         lines.append(f"| {r['name']} | {r['seconds']:.3f} | {r['lowest']:.2f}-{r['highest']:.2f} | "
                      f"{r['samples'] or '-'} | {r['rmse']:.4f} |")
     table = "\n".join(lines)
-    with open(os.path.join(o.out, "frame-time.md"), "w") as f:
-        f.write(table + "\n")
+    write_text(os.path.join(o.out, "frame-time.md"), table + "\n")
     print(table)
     plot(results, o.scene, o.threads, os.path.join(o.out, "frame-time.png"))
 

@@ -44,6 +44,8 @@ import statistics
 import subprocess
 import sys
 
+from atomic_write import atomic_open, write_json, write_text
+
 CONFIGS = [
     # name, --partition, --partition-cost
     ("slabs", "none", "entropy"),
@@ -83,7 +85,9 @@ def make_uneven(folder):
         s = np.sqrt((x - 0.5) ** 2 + (y - 0.5) ** 2 + (z - 0.4) ** 2)
         v = np.where(np.abs(s - 0.3) < 0.015, 0.5, v)
         # x fastest on disk, as the scene format says.
-        v.astype(np.float32).transpose(2, 1, 0).tofile(raw)
+        # Atomic: the file is kept for later runs because it exists, so a partial one would stay.
+        with atomic_open(raw, "wb") as f:
+            v.astype(np.float32).transpose(2, 1, 0).tofile(f)
     c = (n - 1) / 2.0
     scene = {
         "description": "An analytic field with uneven features (bench_partition.py): rippled ball, turbulent corner, thin shell, transparent background.",
@@ -246,10 +250,8 @@ def main():
                     })
                     # Saved as it grows, so that a failed run leaves the
                     # measurements before it.
-                    with open(os.path.join(o.out, "partition.json"), "w") as f:
-                        json.dump(results, f, indent=1)
-    with open(os.path.join(o.out, "partition.json"), "w") as f:
-        json.dump(results, f, indent=1)
+                    write_json(os.path.join(o.out, "partition.json"), results, indent=1)
+    write_json(os.path.join(o.out, "partition.json"), results, indent=1)
     write_report(o, results, scenes, ks)
     print(f"wrote {os.path.join(o.out, 'README.md')}")
 
@@ -362,8 +364,7 @@ def write_report(o, results, scenes, ks):
             lines.append(f"| {method} ({estimate}) | " + " | ".join(cells) + " |")
         lines.append("")
     lines += ["(In parentheses: the largest load over the mean.)", ""]
-    with open(os.path.join(o.out, "README.md"), "w") as f:
-        f.write("\n".join(lines))
+    write_text(os.path.join(o.out, "README.md"), "\n".join(lines))
 
 
 if __name__ == "__main__":

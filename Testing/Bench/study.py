@@ -36,6 +36,8 @@ import subprocess
 import sys
 from fractions import Fraction
 
+from atomic_write import atomic_open, save_figure, write_text
+
 # ---------------------------------------------------------------------------
 # The configurations: edit here. The renderer's options change while it is
 # being sped up, so everything the study runs is in this one place.
@@ -302,8 +304,7 @@ def reference_for(tools, scene_path, name, size, threads, quick, cache_dir, log)
             cmd += ["--target-rms", f"{REFERENCE_TARGET_RMS:g}", "--max-levels", str(REFERENCE_MAX_LEVELS)]
         log(f"{name}: computing the reference: {shlex.join(cmd)}")
         text = run(cmd, timeout=6 * 3600)
-        with open(prefix + ".txt", "w") as f:
-            f.write(text)
+        write_text(prefix + ".txt", text)
         cached = False
     with open(prefix + ".json") as f:
         info = json.load(f)
@@ -569,7 +570,7 @@ def write_csv(path, results):
               "samples", "psnr", "psnr_float", "psnr_8bit", "psnr_float_8bit", "rmse", "bias", "max_error",
               "rmse_8bit", "bias_8bit", "peak_resident_mb", "budget_mb", "best_shift", "subpixel_shift",
               "table_build_seconds", "error"]
-    with open(path + ".tmp", "w", newline="") as f:
+    with atomic_open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(fields)
         for r in results:
@@ -579,7 +580,6 @@ def write_csv(path, results):
                         r["max_error"], r["rmse_8bit"], r["bias_8bit"], r["peak_mb"], r.get("budget_mb"),
                         r["best_shift"] or "", r["subpixel_shift"] or "", r["table_build_seconds"],
                         r["error"] or ""])
-    os.replace(path + ".tmp", path)
 
 
 def plot(path, title, results, references=()):
@@ -618,9 +618,8 @@ def plot(path, title, results, references=()):
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
-    fig.savefig(path + ".tmp.png", dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
-    os.replace(path + ".tmp.png", path)
 
 
 def scene_report(name, info, results, reference, head, fit, header, o, size):
@@ -746,12 +745,6 @@ def scene_report(name, info, results, reference, head, fit, header, o, size):
             f"| {r['name']} | {r['family']} | {fmt(r['seconds'], 3)} | - | - | - | - | - | - | - | - | - | |")
     lines += ["", f"Arguments of each configuration: `{name}.csv`. Plot: `{name}.png`.", ""]
     return "\n".join(lines)
-
-
-def write_text(path, text):
-    with open(path + ".tmp", "w") as f:
-        f.write(text)
-    os.replace(path + ".tmp", path)
 
 
 def summary(out, header):
@@ -921,7 +914,7 @@ def scaling(tools, configs, o, header, log):
     axes[0].legend(fontsize=8)
     fig.suptitle(f"{SCALING['scene']}: frame time scaling", fontsize=10)
     fig.tight_layout()
-    fig.savefig(os.path.join(o.out, "scaling.png"), dpi=100)
+    save_figure(fig, os.path.join(o.out, "scaling.png"), dpi=100)
     plt.close(fig)
     log(f"wrote {os.path.join(o.out, 'scaling.md')} and scaling.png")
 
