@@ -187,6 +187,9 @@ constexpr int TileSize = 16;
 // The largest preintegration table the mapper will allocate; the default
 // 64 x 256 x 256 takes 0.0625 GiB.
 constexpr double MaximumTableGiB = 4.0;
+/// Uniform sampling's limit on the samples along one ray: 2^22, the longest
+/// chord of a 4096^3 volume at 1/600 voxel.
+constexpr double MaximumUniformSamplesPerRay = 4194304.0;
 
 apv::Matrix4 ToArray(vtkMatrix4x4* m)
 {
@@ -697,6 +700,34 @@ vtkAdaptivePreintegratedVolumeMapper::PrepareFrame(
   const double indexToWorld[16], double diagonal, bool distributed)
 {
   Internals& impl = *this->Impl;
+  // The smallest voxel edge in world units: t is a world distance, so the
+  // default step and the depth tolerance must see the volume's matrix too.
+  double minSpacing = VTK_DOUBLE_MAX;
+  for (int a = 0; a < 3; ++a)
+  {
+    const double edge = std::sqrt(indexToWorld[a] * indexToWorld[a] +
+      indexToWorld[4 + a] * indexToWorld[4 + a] + indexToWorld[8 + a] * indexToWorld[8 + a]);
+    minSpacing = std::min(minSpacing, edge);
+  }
+  if (!(minSpacing > 0.0 && minSpacing < VTK_DOUBLE_MAX))
+  {
+    throw std::runtime_error("the volume's matrix or the image's spacing is degenerate");
+  }
+  const double step = this->SampleDistance > 0.0 ? this->SampleDistance
+                                                 : apv::defaults::SampleDistanceVoxels * minSpacing;
+  if (this->SamplingMethod == UNIFORM_SAMPLING && diagonal / step > MaximumUniformSamplesPerRay)
+  {
+    // Checked before the table is built: such a frame would not end in any
+    // useful time (the default step is half the smallest voxel edge, which
+    // an extremely anisotropic grid makes tiny beside the longest chord).
+    char text[320];
+    std::snprintf(text, sizeof(text),
+      "uniform sampling at a step of %g would place up to %.3g samples along a ray (the "
+      "volume's longest chord is %g, its smallest voxel edge %g): more than %.3g. Set a larger "
+      "SampleDistance, or use adaptive sampling, whose samples follow the field",
+      step, diagonal / step, diagonal, minSpacing, MaximumUniformSamplesPerRay);
+    throw std::runtime_error(text);
+  }
   // Depths are normalised by the volume's world diagonal, which changes only
   // with the data and the volume's matrix (the paper's near/far planes change
   // at every camera move and would force a table rebuild each time).
@@ -761,24 +792,10 @@ vtkAdaptivePreintegratedVolumeMapper::PrepareFrame(
     ++this->NumberOfTableBuilds;
   }
 
-  // The smallest voxel edge in world units: t is a world distance, so the
-  // default step and the depth tolerance must see the volume's matrix too.
-  double minSpacing = VTK_DOUBLE_MAX;
-  for (int a = 0; a < 3; ++a)
-  {
-    const double edge = std::sqrt(indexToWorld[a] * indexToWorld[a] +
-      indexToWorld[4 + a] * indexToWorld[4 + a] + indexToWorld[8 + a] * indexToWorld[8 + a]);
-    minSpacing = std::min(minSpacing, edge);
-  }
-  if (!(minSpacing > 0.0 && minSpacing < VTK_DOUBLE_MAX))
-  {
-    throw std::runtime_error("the volume's matrix or the image's spacing is degenerate");
-  }
   apv::RaySettings& settings = frame.Ray;
   settings.Sampling = this->SamplingMethod == ADAPTIVE_SAMPLING ? apv::SamplingMethod::Adaptive
                                                                 : apv::SamplingMethod::Uniform;
-  settings.Step = this->SampleDistance > 0.0 ? this->SampleDistance
-                                             : apv::defaults::SampleDistanceVoxels * minSpacing;
+  settings.Step = step;
   settings.Tolerances.Depth = this->ToleranceDepth * minSpacing;
   settings.Tolerances.Number = this->ToleranceNumber;
   settings.Tolerances.Range = this->ToleranceRange *

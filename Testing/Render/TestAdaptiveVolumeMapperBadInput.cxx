@@ -38,11 +38,16 @@ vtkSmartPointer<vtkImageData> MakeImage(int nx, int ny, int nz, int components, 
 /// `expected`, and drew nothing. `adjust` may spoil the property; `other`,
 /// when given, replaces the image as the mapper's input (through a
 /// producer, as a pipeline would connect it), the image only placing the
-/// camera.
+/// camera. `uniform`: uniform sampling at its default step.
 bool ExpectError(vtkImageData* image, const std::string& expected, int tableSize = 256,
-  void (*adjust)(vtkVolumeProperty*) = nullptr, vtkDataObject* other = nullptr)
+  void (*adjust)(vtkVolumeProperty*) = nullptr, vtkDataObject* other = nullptr,
+  bool uniform = false)
 {
   vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+  if (uniform)
+  {
+    mapper->SetSamplingMethodToUniform();
+  }
   mapper->SetTransferFunctionSize(tableSize);
   mapper->SetDepthSlices(tableSize == 256 ? 64 : 1024);
   vtkNew<vtkTest::ErrorObserver> errors;
@@ -169,6 +174,17 @@ int TestAdaptiveVolumeMapperBadInput(int, char*[])
   vtkNew<vtkImageData> noScalars;
   noScalars->SetDimensions(4, 4, 4);
   ok &= ExpectError(noScalars, "no scalars");
+
+  // Uniform sampling at its default step (half the smallest voxel edge) on
+  // a grid of spacing 1e-6 : 1 : 1e6 would take 2e12 samples per cell
+  // along z: an error that says so before any work, not a frame that never
+  // ends.
+  {
+    vtkSmartPointer<vtkImageData> anisotropic = MakeImage(8, 8, 8, 1, 0.5);
+    anisotropic->SetSpacing(1e-6, 1.0, 1e6);
+    ok &= ExpectError(
+      anisotropic, "samples along a ray", 256, [](vtkVolumeProperty*) {}, nullptr, true);
+  }
 
   // Grids the mapper does not render: named, with what to do instead;
   // given as data (SetInputData) and through a pipeline connection.
