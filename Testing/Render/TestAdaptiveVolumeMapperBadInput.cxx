@@ -182,8 +182,7 @@ int TestAdaptiveVolumeMapperBadInput(int, char*[])
   {
     vtkSmartPointer<vtkImageData> anisotropic = MakeImage(8, 8, 8, 1, 0.5);
     anisotropic->SetSpacing(1e-6, 1.0, 1e6);
-    ok &= ExpectError(
-      anisotropic, "samples along a ray", 256, [](vtkVolumeProperty*) {}, nullptr, true);
+    ok &= ExpectError(anisotropic, "samples along a ray", 256, nullptr, nullptr, true);
   }
 
   // Grids the mapper does not render: named, with what to do instead;
