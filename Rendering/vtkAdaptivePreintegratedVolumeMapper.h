@@ -13,7 +13,11 @@
  * and volume property to it and draws the result.
  *
  * Input: vtkImageData with one-component point scalars of any numeric type,
- * or a vtkPartitionedDataSet / vtkMultiBlockDataSet of such blocks.
+ * or a vtkPartitionedDataSet / vtkMultiBlockDataSet of such blocks. Points
+ * whose value is NaN or infinite are holes: every cell that touches one is
+ * empty (transparent), and the scalar range is that of the finite values.
+ * Finite values beyond +-1e300, other grids (resample them to an image),
+ * cell scalars and several components are errors that say so.
  *
  * Distributed rendering: with a controller of several processes (the
  * global vtkMultiProcessController by default, a vtkMPIController under

@@ -1,4 +1,4 @@
-// Numerically hard scenes through the whole mapper: NaN holes, values near
+// Numerically hard scenes through the whole mapper: NaN and infinite holes, values near
 // 1e30, a fully opaque step transfer function, a constant field, and a ray
 // grazing the volume's faces, and viewports of zero width or height. The
 // images must be finite, in [0, 1], and show what they should.
@@ -25,9 +25,10 @@
 
 namespace
 {
-/// A 24^3 double field: the Marschner-Lobb signal times `scale`, with a NaN
-/// ball of radius 0.3 at the centre when `holes`.
-vtkSmartPointer<vtkImageData> MakeField(double scale, bool holes, bool constant)
+/// A 24^3 double field: the Marschner-Lobb signal times `scale`, with a ball
+/// of radius 0.3 at the centre set to `hole` (NaN by default) when `holes`.
+vtkSmartPointer<vtkImageData> MakeField(
+  double scale, bool holes, bool constant, double hole = std::numeric_limits<double>::quiet_NaN())
 {
   auto image = vtkSmartPointer<vtkImageData>::New();
   const int n = 24;
@@ -44,7 +45,7 @@ vtkSmartPointer<vtkImageData> MakeField(double scale, bool holes, bool constant)
     double v = constant ? 0.75 : vtkMarschnerLobbSource::Evaluate(p[0], p[1], p[2], 6.0, 0.25);
     if (holes && p[0] * p[0] + p[1] * p[1] + p[2] * p[2] < 0.09)
     {
-      v = std::numeric_limits<double>::quiet_NaN();
+      v = hole;
     }
     values->SetValue(id, v * scale);
   }
@@ -200,6 +201,22 @@ int TestAdaptiveVolumeMapperHardCases(int, char*[])
 {
   bool ok = true;
   ok &= RenderAndCheck("NaN holes", MakeField(1.0, true, false), MakeProperty(1.0, false)) > 100;
+  // Infinite values are holes as NaN are (every cell that touches one is
+  // empty): the same image, bit for bit.
+  std::vector<float> nanImage, infImage, negInfImage;
+  RenderAndCheck(
+    "NaN holes, kept", MakeField(1.0, true, false), MakeProperty(1.0, false), nullptr, &nanImage);
+  ok &= RenderAndCheck("+inf holes",
+          MakeField(1.0, true, false, std::numeric_limits<double>::infinity()),
+          MakeProperty(1.0, false), nullptr, &infImage) > 100;
+  ok &= RenderAndCheck("-inf holes",
+          MakeField(1.0, true, false, -std::numeric_limits<double>::infinity()),
+          MakeProperty(1.0, false), nullptr, &negInfImage) > 100;
+  if (infImage != nanImage || negInfImage != nanImage)
+  {
+    std::cerr << "infinite holes do not render as NaN holes\n";
+    ok = false;
+  }
   ok &= RenderAndCheck(
           "values near 1e30", MakeField(1e30, true, false), MakeProperty(1e30, false)) > 100;
   const int opaque =
