@@ -161,15 +161,23 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
     else if (vtkCompositeDataSet::SafeDownCast(input))
     {
       images = vtkCompositeDataSet::GetDataSets<vtkImageData>(input);
-      if (images.size() != vtkCompositeDataSet::GetDataSets<vtkDataSet>(input).size())
+      for (vtkDataSet* block : vtkCompositeDataSet::GetDataSets<vtkDataSet>(input))
       {
-        problem = "a composite input may hold only vtkImageData blocks";
+        if (!vtkImageData::SafeDownCast(block))
+        {
+          problem = std::string("a composite input may hold only vtkImageData blocks; process ") +
+            std::to_string(rank) + " holds a " + block->GetClassName() +
+            ": resample it to an image first, for example with vtkResampleToImage";
+          break;
+        }
       }
     }
     else if (input)
     {
-      problem = std::string("the input is a ") + input->GetClassName() +
-        ": connect a vtkImageData, vtkPartitionedDataSet or vtkMultiBlockDataSet";
+      problem = std::string("the input of process ") + std::to_string(rank) + " is a " +
+        input->GetClassName() +
+        ": connect a vtkImageData, or a vtkPartitionedDataSet or vtkMultiBlockDataSet of them; "
+        "resample other grids to an image first, for example with vtkResampleToImage";
     }
     else
     {

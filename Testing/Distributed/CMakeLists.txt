@@ -47,7 +47,7 @@ add_test(NAME MPI.AHoleInTheVolume
 add_test(NAME MPI.TransparentVolume
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --transparent 1)
 # Bad input on one process is an error on every process, and no hang.
-foreach(bad spacing overlap huge)
+foreach(bad spacing overlap huge grid)
   add_test(NAME MPI.BadInput.${bad}
     COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --bad ${bad} --frames 2)
 endforeach()

@@ -5,7 +5,7 @@
 // and compares:
 //   apvDistributedTest [--package samples|fragments] [--sampling adaptive|uniform]
 //     [--input blocks|pieces] [--blocks N] [--drop B] [--frames N] [--transparent]
-//     [--bad spacing|overlap|huge|images|none] [--compositing auto|packages|images]
+//     [--bad spacing|overlap|huge|grid|images|none] [--compositing auto|packages|images]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
@@ -22,6 +22,7 @@
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
 #include "vtkRTAnalyticSource.h"
+#include "vtkRectilinearGrid.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSmartPointer.h"
@@ -400,6 +401,23 @@ int main(int argc, char* argv[])
         values->DeepCopy(block->GetPointData()->GetScalars());
         values->SetValue(0, -std::numeric_limits<double>::max());
         block->GetPointData()->SetScalars(values);
+      }
+      if (o.Bad == "grid" && rank == 1)
+      {
+        // A grid the mapper does not render, on one process only.
+        vtkNew<vtkRectilinearGrid> grid;
+        grid->SetDimensions(4, 4, 4);
+        for (int a = 0; a < 3; ++a)
+        {
+          vtkNew<vtkDoubleArray> coordinates;
+          for (int i = 0; i < 4; ++i)
+            coordinates->InsertNextValue(e[2 * a] + i * i);
+          a == 0     ? grid->SetXCoordinates(coordinates)
+            : a == 1 ? grid->SetYCoordinates(coordinates)
+                     : grid->SetZCoordinates(coordinates);
+        }
+        mine->SetPartition(mine->GetNumberOfPartitions(), grid);
+        continue;
       }
       mine->SetPartition(mine->GetNumberOfPartitions(), block);
     }
