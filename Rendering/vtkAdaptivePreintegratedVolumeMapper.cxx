@@ -447,8 +447,8 @@ void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* v
       vtkErrorMacro("The input is a "
         << other->GetClassName()
         << ": this mapper renders vtkImageData (alone, or as the blocks of a "
-           "vtkPartitionedDataSet or vtkMultiBlockDataSet); resample it to an image first, "
-           "for example with vtkResampleToImage");
+           "vtkPartitionedDataSet or vtkMultiBlockDataSet); "
+        << vtkDistributedVolumeFrame::ResampleAdvice);
       return;
     }
     vtkErrorMacro("No input: connect a vtkImageData with one-component point scalars");

@@ -166,8 +166,7 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
         if (!vtkImageData::SafeDownCast(block))
         {
           problem = std::string("a composite input may hold only vtkImageData blocks; process ") +
-            std::to_string(rank) + " holds a " + block->GetClassName() +
-            ": resample it to an image first, for example with vtkResampleToImage";
+            std::to_string(rank) + " holds a " + block->GetClassName() + ": " + ResampleAdvice;
           break;
         }
       }
@@ -176,8 +175,8 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
     {
       problem = std::string("the input of process ") + std::to_string(rank) + " is a " +
         input->GetClassName() +
-        ": connect a vtkImageData, or a vtkPartitionedDataSet or vtkMultiBlockDataSet of them; "
-        "resample other grids to an image first, for example with vtkResampleToImage";
+        ": connect a vtkImageData, or a vtkPartitionedDataSet or vtkMultiBlockDataSet of them; " +
+        ResampleAdvice;
     }
     else
     {

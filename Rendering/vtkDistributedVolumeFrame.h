@@ -60,6 +60,11 @@ public:
   vtkMultiProcessController* GetController() const;
 
   /// What every process agrees on after Prepare.
+  /// What to do with input that is not image data (the frame's and the
+  /// mapper's errors say it alike).
+  static constexpr const char* ResampleAdvice =
+    "resample it to an image first, for example with vtkResampleToImage";
+
   struct WholeVolume
   {
     /// Cells per axis of the union of the blocks.
