@@ -13,6 +13,7 @@
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
+#include <ImfStdIO.h>
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -93,9 +94,21 @@ void WriteRGBAOpenEXR(const std::string& path, int width, int height, const doub
             Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(channels[c].data()), sizeof(float),
               sizeof(float) * static_cast<std::size_t>(width)));
         }
-        Imf::OutputFile out(file.c_str(), header);
-        out.setFrameBuffer(frame);
-        out.writePixels(height);
+        // Through a stream of our own: OpenEXR writes the line offsets
+        // when the OutputFile is destroyed, and a failed write there (a
+        // full disk) is swallowed; the stream keeps its failbit.
+        std::ofstream stream(file, std::ios::binary | std::ios::trunc);
+        {
+          Imf::StdOFStream out(stream, file.c_str());
+          Imf::OutputFile exr(out, header);
+          exr.setFrameBuffer(frame);
+          exr.writePixels(height);
+        }
+        stream.close();
+        if (!stream)
+        {
+          throw std::runtime_error("the file could not be written whole (is the disk full?)");
+        }
       }
       catch (const std::exception& e)
       {

@@ -20,9 +20,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <limits>
 #include <string>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
 
@@ -214,6 +217,74 @@ TEST(CompareImages, AtomicWritesLeaveNothingBehind)
     ++files;
   }
   EXPECT_EQ(files, 1);
+  std::filesystem::remove_all(folder);
+}
+
+// A short write (a full disk): in a child whose file-size limit is 1 KiB,
+// with SIGXFSZ ignored so that write() fails with EFBIG, each writer fails
+// over a file written before, naming the path; that file stays as it was
+// and no temporary is left.
+TEST(CompareImages, AShortWriteLeavesThePreviousFile)
+{
+  const std::filesystem::path folder = TemporaryFolder();
+  const std::string text = (folder / "sidecar.json").string();
+  const std::string exr = (folder / "image.exr").string();
+  apvReference::WriteTextFile(text, "first\n");
+  const std::vector<double> small(4, 0.5);
+  apvReference::WriteRGBAOpenEXR(exr, 1, 1, small.data());
+  const auto before = std::filesystem::file_size(exr);
+  int pipeEnds[2];
+  ASSERT_EQ(pipe(pipeEnds), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0)
+  {
+    close(pipeEnds[0]);
+    signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{ 1024, 1024 };
+    setrlimit(RLIMIT_FSIZE, &limit);
+    std::string report;
+    try
+    {
+      apvReference::WriteTextFile(text, std::string(100000, 'x'));
+      report += "text written whole;";
+    }
+    catch (const std::exception& e)
+    {
+      report +=
+        std::string(e.what()).find(text) != std::string::npos ? "text ok;" : "text unnamed;";
+    }
+    const std::vector<double> large(4 * 200 * 200, 0.25);
+    try
+    {
+      apvReference::WriteRGBAOpenEXR(exr, 200, 200, large.data());
+      report += "exr written whole;";
+    }
+    catch (const std::exception& e)
+    {
+      report += std::string(e.what()).find(exr) != std::string::npos ? "exr ok;" : "exr unnamed;";
+    }
+    const ssize_t written = write(pipeEnds[1], report.data(), report.size());
+    _exit(written == ssize_t(report.size()) ? 0 : 1);
+  }
+  close(pipeEnds[1]);
+  char buffer[256] = {};
+  const ssize_t got = read(pipeEnds[0], buffer, sizeof(buffer) - 1);
+  close(pipeEnds[0]);
+  int status = 0;
+  waitpid(child, &status, 0);
+  EXPECT_GT(got, 0);
+  EXPECT_STREQ(buffer, "text ok;exr ok;");
+  EXPECT_EQ(std::filesystem::file_size(text), 6u);
+  EXPECT_EQ(std::filesystem::file_size(exr), before);
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(folder))
+  {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name == "sidecar.json" || name == "image.exr") << "left behind: " << name;
+    ++files;
+  }
+  EXPECT_EQ(files, 2);
   std::filesystem::remove_all(folder);
 }
 
