@@ -24,6 +24,7 @@ import datetime
 import json
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -81,14 +82,24 @@ def main():
         "fixed point, 1/2 voxel": ["--mapper", "fixedpoint"],
     }
     work = tempfile.mkdtemp(prefix="apv-effects-")
+    try:
+        results, commands = measure(o, tool, source, mappers, work)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)  # the variants and every frame's images
+    report(o, results, commands)
+
+
+def measure(o, tool, source, mappers, work):
     results = {}
     commands = {}
     for name in o.scenes.split(","):
         path = os.path.join(source, "Testing", "Scenes", name + ".json")
         with open(path) as f:
             scene = json.load(f)
-        volume = scene["volume"]["file"]
-        if not os.path.isabs(volume):
+        # Variants are written elsewhere: a file path relative to the scene must stay valid
+        # (analytic volumes, such as marschner-lobb, have none).
+        volume = scene["volume"].get("file")
+        if volume and not os.path.isabs(volume):
             scene["volume"]["file"] = os.path.normpath(os.path.join(os.path.dirname(path), volume))
         # Half a voxel, in world units, for the uniform configurations.
         info = subprocess.run([tool, "--scene-file", path, "--print-volume-info"], check=True,
@@ -111,7 +122,10 @@ def main():
                     results.setdefault(name, {}).setdefault(mapper, {}).setdefault(effect, []).append(seconds)
                     commands.setdefault(name, {}).setdefault(mapper, {})[effect] = cmd
                     print("%s round %d, %s, %s: %.3f s" % (name, r + 1, mapper, effect, seconds), flush=True)
+    return results, commands
 
+
+def report(o, results, commands):
     lines = ["# What each effect costs", "",
              "Measured %s on this machine (%s), %s, %d threads, %d interleaved rounds of %d frames "
              "each; a run's time is its median frame. Ratios are per round (effect over the same "
