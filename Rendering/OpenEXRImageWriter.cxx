@@ -6,9 +6,11 @@
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfOutputFile.h>
+#include <ImfStdIO.h>
 
 #include <cstddef>
 #include <exception>
+#include <fstream>
 #include <stdexcept>
 
 namespace apv
@@ -55,9 +57,21 @@ void WriteOpenEXR(const std::string& path, const RenderedImageView& image)
     WriteAtomically(path,
       [&](const std::string& temporary)
       {
-        Imf::OutputFile file(temporary.c_str(), header);
-        file.setFrameBuffer(frame);
-        file.writePixels(image.Height);
+        // Through a stream of our own: OpenEXR writes the line offsets
+        // when the OutputFile is destroyed, and a failed write there (a
+        // full disk) is swallowed; the stream keeps its failbit.
+        std::ofstream stream(temporary, std::ios::binary | std::ios::trunc);
+        {
+          Imf::StdOFStream out(stream, temporary.c_str());
+          Imf::OutputFile file(out, header);
+          file.setFrameBuffer(frame);
+          file.writePixels(image.Height);
+        }
+        stream.close();
+        if (!stream)
+        {
+          throw std::runtime_error("the file could not be written whole (is the disk full?)");
+        }
       });
   }
   catch (const std::exception& e)

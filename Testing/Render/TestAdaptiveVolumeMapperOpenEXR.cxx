@@ -16,10 +16,16 @@
 #include <ImfInputFile.h>
 
 #include <cmath>
+#include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <set>
 #include <vector>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 int TestAdaptiveVolumeMapperOpenEXR(int argc, char* argv[])
 {
@@ -164,6 +170,64 @@ int TestAdaptiveVolumeMapperOpenEXR(int argc, char* argv[])
       std::cerr << "temporary file left behind: " << entry.path() << "\n";
       return 1;
     }
+  }
+  // A short write (a full disk) of the very last byte: in a child whose
+  // file-size limit is one byte below the file's size, with SIGXFSZ
+  // ignored so that write() fails with EFBIG. The write must fail and the
+  // file stay byte for byte, with no temporary left. OpenEXR hands the
+  // last chunks to a buffered stream, flushed when its OutputFile is
+  // destroyed, where it swallows a failure: a small file (an 8 x 8 image,
+  // all of it buffered) was renamed over the good one cut short; in a
+  // larger one the last chunk is written at once and the failure showed.
+  const auto readAll = [](const std::string& path)
+  {
+    std::ifstream stream(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(stream), std::istreambuf_iterator<char>());
+  };
+  const auto shortWriteFails =
+    [&](vtkAdaptivePreintegratedVolumeMapper* writer, const std::string& path, const char* what)
+  {
+    const std::string good = readAll(path);
+    const pid_t child = fork();
+    if (child == 0)
+    {
+      signal(SIGXFSZ, SIG_IGN);
+      const rlimit limit{ good.size() - 1, good.size() - 1 };
+      setrlimit(RLIMIT_FSIZE, &limit);
+      _exit(writer->WriteOpenEXR(path.c_str()) ? 1 : 0);
+    }
+    int status = -1;
+    waitpid(child, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    {
+      std::cerr << what << ": a write cut short by one byte was not reported as failed\n";
+      return false;
+    }
+    if (readAll(path) != good)
+    {
+      std::cerr << what << ": a write cut short by one byte replaced the file\n";
+      return false;
+    }
+    for (const auto& entry : std::filesystem::directory_iterator(temp))
+    {
+      if (entry.path().filename().string().find(".exr.tmp") != std::string::npos)
+      {
+        std::cerr << what << ": temporary file left behind: " << entry.path() << "\n";
+        return false;
+      }
+    }
+    std::cout << "ok: " << what << " (" << good.size()
+              << " bytes) cut short by its last byte fails and leaves the file\n";
+    return true;
+  };
+  vtkNew<vtkAdaptivePreintegratedVolumeMapper> small;
+  apvTest::SceneWindow tiny(scene, small, 8, 8);
+  tiny.Window->Render();
+  const std::string smallFile = temp + "/TestAdaptiveVolumeMapperOpenEXR-8x8.exr";
+  if (!small->WriteOpenEXR(smallFile.c_str()) || !shortWriteFails(small, smallFile, "8 x 8") ||
+    !shortWriteFails(mapper, file, "64 x 48"))
+  {
+    return 1;
   }
   std::cout << "OpenEXR round trip of " << pixels << " pixels (" << visible << " visible) ok\n";
   return 0;
