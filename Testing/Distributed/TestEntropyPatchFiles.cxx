@@ -175,6 +175,18 @@ std::vector<float> Render(
   }
   return rgba;
 }
+/// RMS difference of `image` from the whole volume rendered on this
+/// process alone (infinite when the sizes differ or nothing was drawn).
+double RmsFromTheWholeVolume(const std::vector<float>& image)
+{
+  const std::vector<float> reference = Render(nullptr, Volume(1.0), nullptr);
+  if (image.size() != reference.size() || image.empty())
+    return INFINITY;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < image.size(); ++i)
+    sum += (image[i] - reference[i]) * (image[i] - reference[i]);
+  return std::sqrt(sum / double(image.size()));
+}
 } // namespace
 
 int main(int argc, char* argv[])
@@ -317,13 +329,7 @@ int main(int argc, char* argv[])
     const std::vector<float> image = Render(again->GetOutputPort(), nullptr, controller);
     if (rank == 0)
     {
-      const std::vector<float> reference = Render(nullptr, Volume(1.0), nullptr);
-      double sum = 0.0;
-      for (std::size_t i = 0; i < std::min(image.size(), reference.size()); ++i)
-        sum += (image[i] - reference[i]) * (image[i] - reference[i]);
-      const double rms = image.size() == reference.size() && !image.empty()
-        ? std::sqrt(sum / double(image.size()))
-        : INFINITY;
+      const double rms = RmsFromTheWholeVolume(image);
       check(rms <= 2e-4, "the patches read render as the whole volume: rms " + std::to_string(rms));
     }
   }
@@ -453,13 +459,7 @@ int main(int argc, char* argv[])
     if (alone)
     {
       readOn(alone, 1);
-      const std::vector<float> reference = Render(nullptr, Volume(1.0), nullptr);
-      double sum = 0.0;
-      for (std::size_t i = 0; i < std::min(image.size(), reference.size()); ++i)
-        sum += (image[i] - reference[i]) * (image[i] - reference[i]);
-      const double rms = image.size() == reference.size() && !image.empty()
-        ? std::sqrt(sum / double(image.size()))
-        : INFINITY;
+      const double rms = RmsFromTheWholeVolume(image);
       std::printf("rendered on %d processes: rms %g from the whole volume alone\n", ranks, rms);
       check(rms <= 2e-4,
         "written on " + std::to_string(writers) + ", read and rendered on " +
