@@ -16,6 +16,15 @@ option(APV_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as error
 # TSAN (ThreadSanitizer); scripts/sanitize.sh builds and runs them.
 set(APV_SANITIZE "OFF" CACHE STRING "Sanitizers to build with: OFF, ASAN or TSAN")
 set_property(CACHE APV_SANITIZE PROPERTY STRINGS OFF ASAN TSAN)
+# Instrumented code runs several times slower (ThreadSanitizer up to ten
+# times): the tests' own timeouts scale with it.
+if(APV_SANITIZE STREQUAL "TSAN")
+  set(APV_TIMEOUT_FACTOR 10)
+elseif(APV_SANITIZE STREQUAL "ASAN")
+  set(APV_TIMEOUT_FACTOR 5)
+else()
+  set(APV_TIMEOUT_FACTOR 1)
+endif()
 # APV_FUZZ: the fuzz targets with libFuzzer (Testing/Fuzz; clang only), the
 # project's code instrumented for coverage and built with AddressSanitizer
 # and UndefinedBehaviorSanitizer; scripts/fuzz.sh builds and runs them.

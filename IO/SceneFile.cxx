@@ -45,16 +45,17 @@
 #include <sstream>
 #include <type_traits>
 
-// GCC says __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
-#if defined(__SANITIZE_ADDRESS__)
-#define APV_ADDRESS_SANITIZER 1
+// Address or thread sanitizer (both refuse RTLD_DEEPBIND, below): GCC says
+// __SANITIZE_ADDRESS__ / __SANITIZE_THREAD__, clang __has_feature(...).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define APV_SANITIZER_RUNTIME 1
 #elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define APV_ADDRESS_SANITIZER 1
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define APV_SANITIZER_RUNTIME 1
 #endif
 #endif
-#ifndef APV_ADDRESS_SANITIZER
-#define APV_ADDRESS_SANITIZER 0
+#ifndef APV_SANITIZER_RUNTIME
+#define APV_SANITIZER_RUNTIME 0
 #endif
 
 namespace apvScenes
@@ -535,8 +536,8 @@ private:
   ZfpLibrary()
   {
     int flags = RTLD_NOW | RTLD_LOCAL;
-#if !APV_ADDRESS_SANITIZER
-    // (AddressSanitizer refuses RTLD_DEEPBIND; its builds load no cfitsio.)
+#if !APV_SANITIZER_RUNTIME
+    // (The sanitizers refuse RTLD_DEEPBIND; their builds load no cfitsio.)
     flags |= RTLD_DEEPBIND;
 #endif
     void* handle = dlopen(APV_ZFP_LIBRARY, flags);

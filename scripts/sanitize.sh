@@ -50,7 +50,7 @@ if [ "$scope" = core ]; then
 else
   export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
 fi
-export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$root/scripts/tsan-suppressions.txt
 run=()
 [ "$scope" = core ] || [ -n "${DISPLAY:-}" ] || run=(xvfb-run -a -s "-screen 0 1280x1024x24 -noreset")
 cd "$build"

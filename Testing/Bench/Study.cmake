@@ -26,7 +26,8 @@ add_executable(apvStudyToolTests
   "${apv_study_dir}/TestReferenceRenderer.cxx"
   "${apv_study_dir}/TestCompareImages.cxx")
 target_link_libraries(apvStudyToolTests PRIVATE apvStudyTools GTest::gtest_main apv_warnings)
-gtest_discover_tests(apvStudyToolTests TEST_PREFIX "Study." PROPERTIES LABELS unit TIMEOUT 60
+math(EXPR apv_study_timeout "60 * ${APV_TIMEOUT_FACTOR}") # sanitizers run slower
+gtest_discover_tests(apvStudyToolTests TEST_PREFIX "Study." PROPERTIES LABELS unit TIMEOUT ${apv_study_timeout}
   DISCOVERY_TIMEOUT 60)
 
 # The two tools from the command line on a tiny scene (label: bench).

@@ -7,6 +7,9 @@
 # build it links FuzzReplay.cxx instead, and its committed corpus (seeds
 # and every input a fuzzer failed on) runs as a test (label fuzz). The
 # bounded fuzzing run itself is the test Fuzz.Bounded (label slow).
+
+# Test timeouts: 300 s, times the sanitizers' slow-down (APV_TIMEOUT_FACTOR).
+math(EXPR apv_test_timeout "300 * ${APV_TIMEOUT_FACTOR}")
 set(APV_FUZZ_CORPUS "${CMAKE_CURRENT_SOURCE_DIR}/corpus")
 
 function(apv_add_fuzz_target name)
@@ -19,7 +22,7 @@ function(apv_add_fuzz_target name)
   target_link_libraries(apvFuzz${name} PRIVATE ${ARGN} apv_warnings)
   add_test(NAME Fuzz.${name}.Corpus
     COMMAND apvFuzz${name} "${APV_FUZZ_CORPUS}/${name}")
-  set_tests_properties(Fuzz.${name}.Corpus PROPERTIES LABELS fuzz TIMEOUT 300)
+  set_tests_properties(Fuzz.${name}.Corpus PROPERTIES LABELS fuzz TIMEOUT ${apv_test_timeout})
 endfunction()
 
 apv_add_fuzz_target(RaySampler apv_rendering_core)
@@ -29,7 +32,7 @@ apv_add_fuzz_target(PatchIndex AdaptiveVolume::Filters VTK::CommonDataModel)
 # The committed scenes are valid inputs of the parser too.
 add_test(NAME Fuzz.SceneFile.Scenes
   COMMAND apvFuzzSceneFile "${PROJECT_SOURCE_DIR}/Testing/Scenes")
-set_tests_properties(Fuzz.SceneFile.Scenes PROPERTIES LABELS fuzz TIMEOUT 300)
+set_tests_properties(Fuzz.SceneFile.Scenes PROPERTIES LABELS fuzz TIMEOUT ${apv_test_timeout})
 
 if(NOT APV_FUZZ)
   # The fuzzers themselves, for a bounded time each, in a clang build of

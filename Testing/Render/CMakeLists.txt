@@ -2,6 +2,9 @@
 # baselines in Data/Baseline, the comparison with VTK's fixed-point ray
 # caster, the OpenEXR round trip and bad input. They need an X display; the
 # test command (scripts/test.sh) provides one with xvfb-run.
+
+# Test timeouts: 300 s, times the sanitizers' slow-down (APV_TIMEOUT_FACTOR).
+math(EXPR apv_test_timeout "300 * ${APV_TIMEOUT_FACTOR}")
 set(APV_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
   "The shared real datasets (open-scivis/, vtk-classic/)")
 set(APV_BASELINES "${PROJECT_SOURCE_DIR}/Data/Baseline")
@@ -63,18 +66,18 @@ foreach(test IN LISTS image_tests other_tests)
     COMMAND apvRenderTests ${test}
       -D "${APV_SHARED_DATA}" -T "${temporary}" -V "${APV_BASELINES}/${test}.png"
       --cranium "${APV_CRANIUM_RAW}" --scenes "${PROJECT_SOURCE_DIR}/Testing/Scenes")
-  set_tests_properties(Render.${test} PROPERTIES LABELS render TIMEOUT 300)
+  set_tests_properties(Render.${test} PROPERTIES LABELS render TIMEOUT ${apv_test_timeout})
 endforeach()
 
 # The command-line renderer on a scene file, good and bad.
 add_test(NAME Apps.RenderVolumeSceneFile
   COMMAND bash "${PROJECT_SOURCE_DIR}/Testing/Apps/test-render-volume.sh"
     $<TARGET_FILE:apvRenderVolume> "${PROJECT_SOURCE_DIR}/Testing/Scenes" "${temporary}")
-set_tests_properties(Apps.RenderVolumeSceneFile PROPERTIES LABELS render TIMEOUT 300)
+set_tests_properties(Apps.RenderVolumeSceneFile PROPERTIES LABELS render TIMEOUT ${apv_test_timeout})
 
 # Nothing lost on a failed write: every file the command line writes, against
 # an unwritable folder and a short write (a file-size limit).
 add_test(NAME Apps.AtomicWrites
   COMMAND bash "${PROJECT_SOURCE_DIR}/Testing/Apps/test-atomic-writes.sh"
     $<TARGET_FILE:apvRenderVolume> "${temporary}")
-set_tests_properties(Apps.AtomicWrites PROPERTIES LABELS render TIMEOUT 300)
+set_tests_properties(Apps.AtomicWrites PROPERTIES LABELS render TIMEOUT ${apv_test_timeout})
