@@ -518,9 +518,13 @@ int main(int argc, char* argv[])
         {
           const std::vector<float> one = alone.Frame(f);
           const double d = MaxDifference(one, frames[f]);
-          check(d <= 1e-5,
+          // Issue 12: the same image at every process count, within 1e-6
+          // (measured: 0 or float rounding).
+          char text[64];
+          std::snprintf(text, sizeof(text), "%.3g", d);
+          check(d <= 1e-6,
             "frame " + std::to_string(f) + " on " + std::to_string(ranks) +
-              " processes equals the same blocks on one: max difference " + std::to_string(d));
+              " processes equals the same blocks on one: max difference " + text);
         }
         if (int(extents.size()) < 12 && o.Input == "blocks")
         {

@@ -395,7 +395,11 @@ TEST_P(DistributedFrameAtEveryProcessCount, GivesTheSameImage)
   for (int ranks : { 2, 3, 4, 5, 8, 13 })
   {
     const apv::FrameImage many = RenderOn(ranks, blocks, rays, setup, GetParam().Mode);
-    EXPECT_LE(MaxDifference(one, many), 1e-5) << ranks << " processes";
+    // Issue 12: within 1e-6 at every process count (measured: float rounding).
+    const double d = MaxDifference(one, many);
+    RecordProperty("max_difference_" + std::to_string(ranks), std::to_string(d));
+    std::printf("%d processes: max difference %.3g\n", ranks, d);
+    EXPECT_LE(d, 1e-6) << ranks << " processes";
     EXPECT_EQ(one.SampleCount, many.SampleCount) << ranks << " processes";
   }
 }
