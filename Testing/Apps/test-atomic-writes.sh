@@ -120,5 +120,22 @@ if [ $((blocks * 1024)) -lt "$exr" ]; then
 else
   echo "FAILED: the EXR ($exr bytes) is not larger than the PNG ($png bytes) by a block"; fail=1
 fi
+# The .vtpd collection alone: it is written last, after the patches and
+# their index are committed, and no size limit fails it first (the index
+# is larger). Its target is made a folder, which no file can be renamed
+# over: the run fails naming the collection, says the patches and their
+# index are written, leaves no temporary, and the folder stays.
+collection="$scratch/collection"
+mkdir -p "$collection/patches.vtpd"
+output=$("$renderer" "${small[@]}" --output "$scratch/small" --write-patches "$collection/patches.json" 2>&1)
+status=$?
+if [ $status -eq 0 ] || ! echo "$output" | grep -qF "$collection/patches.vtpd" ||
+  ! echo "$output" | grep -qF "the patches and their index are written"; then
+  echo "FAILED: collection unwritable: exit $status, no error naming it: $output"; fail=1
+elif [ ! -d "$collection/patches.vtpd" ] || ls -A "$collection" | grep -q '\.tmp'; then
+  echo "FAILED: collection unwritable: the folder changed or a temporary was left"; fail=1
+else
+  echo "ok: collection unwritable (exit $status): $(echo "$output" | grep -m1 -F "$collection/patches.vtpd" | sed 's/\x1b\[[0-9;]*m//g' | cut -c1-200)"
+fi
 [ $fail -eq 0 ] && echo "passed"
 exit $fail
