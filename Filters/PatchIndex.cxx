@@ -271,4 +271,26 @@ void WritePatchSeries(const std::string& path, const std::vector<PatchSeriesStep
   Write(path, root);
 }
 
+void WritePatchCollection(const std::string& path, const std::vector<std::string>& files)
+{
+  WriteAtomically(path,
+    [&](const std::string& temporary)
+    {
+      std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+      out << "<?xml version=\"1.0\"?>\n"
+             "<VTKFile type=\"vtkPartitionedDataSet\" version=\"1.0\" byte_order=\"LittleEndian\" "
+             "header_type=\"UInt64\">\n  <vtkPartitionedDataSet>\n";
+      for (std::size_t i = 0; i < files.size(); ++i)
+      {
+        out << "    <DataSet index=\"" << i << "\" file=\"" << files[i] << "\"/>\n";
+      }
+      out << "  </vtkPartitionedDataSet>\n</VTKFile>\n";
+      out.close();
+      if (!out)
+      {
+        throw std::runtime_error("cannot write the collection '" + path + "'");
+      }
+    });
+}
+
 } // namespace apv

@@ -67,6 +67,9 @@ std::vector<PatchSeriesStep> ReadPatchSeries(const std::string& path);
 /// Atomic writes (apv::WriteAtomically); throw naming the path.
 void WritePatchIndex(const std::string& path, const PatchIndex& index);
 void WritePatchSeries(const std::string& path, const std::vector<PatchSeriesStep>& steps);
+/// The collection of `files` (relative to its folder) that ParaView's
+/// vtkXMLPartitionedDataSetReader reads as one partitioned data set.
+void WritePatchCollection(const std::string& path, const std::vector<std::string>& files);
 
 } // namespace apv
 

@@ -20,7 +20,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -78,29 +77,6 @@ std::vector<std::string> FilesOf(const std::string& index)
   {
   }
   return files;
-}
-
-/// The collection of `files` for ParaView (vtkXMLPartitionedDataSetReader).
-void WriteCollection(const std::string& path, const std::vector<std::string>& files)
-{
-  apv::WriteAtomically(path,
-    [&](const std::string& temporary)
-    {
-      std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-      out << "<?xml version=\"1.0\"?>\n"
-             "<VTKFile type=\"vtkPartitionedDataSet\" version=\"1.0\" byte_order=\"LittleEndian\" "
-             "header_type=\"UInt64\">\n  <vtkPartitionedDataSet>\n";
-      for (std::size_t i = 0; i < files.size(); ++i)
-      {
-        out << "    <DataSet index=\"" << i << "\" file=\"" << files[i] << "\"/>\n";
-      }
-      out << "  </vtkPartitionedDataSet>\n</VTKFile>\n";
-      out.close();
-      if (!out)
-      {
-        throw std::runtime_error("cannot write the collection '" + path + "'");
-      }
-    });
 }
 
 void RemoveAll(const std::vector<std::string>& files)
@@ -402,7 +378,7 @@ void vtkEntropyPatchWriter::WriteData()
       const std::string collection = Join(folder, base + ".vtpd");
       try
       {
-        WriteCollection(collection, names);
+        apv::WritePatchCollection(collection, names);
       }
       catch (const std::exception& e)
       {

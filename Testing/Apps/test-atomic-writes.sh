@@ -93,7 +93,7 @@ expect_failure "PNG cut short" "$temp/image.png" \
 # patch files were written (they must go again), and without patches, the
 # report after the image. (The .vtpd collection, written last, through
 # the same atomic write, is not smaller than the index: no limit fails it
-# alone.)
+# alone here; Render.TestPatchMetadataWrites cuts it short on its own.)
 small=(--scene ml --points 24 --size 16x16 --threads 1 --sampling uniform --partition paper
   --partition-patch-size 4)
 expect_failure "patch index (JSON) cut short" "$temp/patches.json" \

@@ -46,7 +46,8 @@ set(other_tests
   TestAdaptiveVolumeMapperHardCases
   TestAdaptiveVolumeMapperInvariance
   TestAdaptiveVolumeMapperGeometry
-  TestSceneFile)
+  TestSceneFile
+  TestPatchMetadataWrites)
 
 set(sources)
 foreach(test IN LISTS image_tests other_tests)
@@ -58,6 +59,9 @@ target_link_libraries(apvRenderTests PRIVATE apvScenes AdaptiveVolume::Rendering
   VTK::TestingRendering VTK::TestingCore VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2
   VTK::IOImage VTK::IOLegacy VTK::IOXML VTK::InteractionStyle VTK::FiltersSources OpenEXR::OpenEXR
   zfp::zfp apv_warnings)
+# TestPatchMetadataWrites calls the patch metadata writers (Filters'
+# private PatchIndex.h, which uses the core's patch extent type).
+target_include_directories(apvRenderTests PRIVATE "${PROJECT_SOURCE_DIR}/Rendering/Core")
 vtk_module_autoinit(TARGETS apvRenderTests MODULES
   VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)
 
