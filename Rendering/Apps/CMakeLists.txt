@@ -16,6 +16,6 @@ target_include_directories(apvRenderVolume PRIVATE
 target_link_libraries(apvRenderVolume PRIVATE apvScenes
   AdaptiveVolume::Rendering AdaptiveVolume::Filters VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore
   VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::IOImage
-  VTK::InteractionStyle VTK::CommonSystem VTK::CommonCore apv_warnings)
+  VTK::InteractionStyle VTK::CommonSystem VTK::CommonCore VTK::FiltersSources apv_warnings)
 vtk_module_autoinit(TARGETS apvRenderVolume MODULES
   VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2 VTK::InteractionStyle)

@@ -19,6 +19,7 @@
 //                   [--partition-patch-size CELLS] [--partition-cost entropy|samples]
 //                   [--patch-report FILE.csv] [--write-patches INDEX.json]
 //                   [--patches INDEX.json]   (the volume from stored patches)
+//                   [--geometry none|sphere] (an opaque sphere in the volume's centre)
 //   mpiexec -n K apvRenderVolume --scene-file JSON ...   (distributed; rank 0 writes)
 //   apvRenderVolume --scene-file JSON --print-volume-info   (no rendering)
 #include "AtomicFile.h"
@@ -29,6 +30,7 @@
 #include "vtkEntropyPatchReader.h"
 #include "vtkEntropyPatchWriter.h"
 
+#include "vtkActor.h"
 #include "vtkCamera.h"
 #include "vtkCommand.h"
 #include "vtkCommunicator.h"
@@ -46,9 +48,12 @@
 #include "vtkPNGWriter.h"
 #include "vtkPartitionedDataSet.h"
 #include "vtkPointData.h"
+#include "vtkPolyDataMapper.h"
+#include "vtkProperty.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPTools.h"
+#include "vtkSphereSource.h"
 #include "vtkTimerLog.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
@@ -110,6 +115,11 @@ struct Options
   /// file's volume: each process reads the metadata, assigns, and reads
   /// its own patches only.
   std::string Patches;
+  /// Opaque geometry in the scene, for the cost of intermixing it with the
+  /// volume: "none", or "sphere", a sphere at the volume's centre whose
+  /// radius is a quarter of its shortest side (part of the volume in
+  /// front of it, part hidden behind it).
+  std::string Geometry = "none";
 };
 
 [[noreturn]] void Usage(const std::string& problem)
@@ -130,7 +140,7 @@ struct Options
        "         [--partition none|paper|contiguous|round-robin|lpt]\n"
        "         [--partition-patch-size CELLS] [--partition-cost entropy|samples]\n"
        "         [--patch-report FILE.csv] [--write-patches INDEX.json]\n"
-       "         [--patches INDEX.json] [--print-volume-info]\n";
+       "         [--patches INDEX.json] [--print-volume-info] [--geometry none|sphere]\n";
   std::exit(2);
 }
 
@@ -184,7 +194,7 @@ Options Parse(int argc, char* argv[])
         const std::string s = value();
         if (std::sscanf(s.c_str(), "%dx%d", &o.Width, &o.Height) != 2 || o.Width <= 0 ||
           o.Height <= 0)
-          Usage("--size takes WIDTHxHEIGHT, got '" + s + "'");
+          Usage("--size takes a positive WIDTHxHEIGHT, got '" + s + "'");
       }
       else if (a == "--mapper")
         o.Mapper = value();
@@ -242,6 +252,8 @@ Options Parse(int argc, char* argv[])
         o.Patches = value();
       else if (a == "--print-volume-info")
         o.PrintVolumeInfo = true;
+      else if (a == "--geometry")
+        o.Geometry = value();
       else
         Usage("unknown option " + a);
     }
@@ -284,6 +296,8 @@ Options Parse(int argc, char* argv[])
     Usage("--partition needs --mapper apv");
   if (o.DepthSlices < 0 || o.TableSize < 0)
     Usage("--depth-slices and --table-size take a positive number");
+  if (o.Geometry != "none" && o.Geometry != "sphere")
+    Usage("--geometry takes none or sphere, got '" + o.Geometry + "'");
   return o;
 }
 
@@ -768,6 +782,38 @@ int main(int argc, char* argv[])
     vtkNew<vtkRenderer> renderer;
     renderer->SetBackground(0.0, 0.0, 0.0); // a scene file's background is set by PlaceCamera
     renderer->AddVolume(volume);
+    vtkNew<vtkActor> sphere;
+    if (options.Geometry == "sphere")
+    {
+      if (ranks > 1)
+      {
+        // A distributed frame is drawn at one depth, not per pixel against
+        // the z-buffer (README, Status and limits): refuse rather than draw
+        // a wrongly hidden sphere.
+        throw std::runtime_error("--geometry renders on one process only for now (" +
+          std::to_string(ranks) +
+          " processes): a distributed frame does not yet hide "
+          "opaque geometry per pixel");
+      }
+      double bounds[6];
+      volume->GetBounds(bounds);
+      vtkNew<vtkSphereSource> source;
+      source->SetCenter(0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]),
+        0.5 * (bounds[4] + bounds[5]));
+      source->SetRadius(
+        0.25 * std::min({ bounds[1] - bounds[0], bounds[3] - bounds[2], bounds[5] - bounds[4] }));
+      source->SetThetaResolution(64);
+      source->SetPhiResolution(64);
+      vtkNew<vtkPolyDataMapper> sphereMapper;
+      sphereMapper->SetInputConnection(source->GetOutputPort());
+      sphere->SetMapper(sphereMapper);
+      sphere->GetProperty()->SetColor(0.9, 0.75, 0.3);
+      renderer->AddActor(sphere);
+      // Both CPU mappers stop their rays at the depth buffer (the GPU
+      // mapper always does).
+      ours->IntermixIntersectingGeometryOn();
+      fixedPoint->IntermixIntersectingGeometryOn();
+    }
     vtkNew<vtkRenderWindow> window;
     if (rank != 0)
     {
@@ -895,6 +941,7 @@ int main(int argc, char* argv[])
       std::cout << "table-build-seconds-first-frame: " << tableSeconds << "\n";
       std::cout << "depth-slices: " << ours->GetDepthSlicesInUse() << "\n";
       std::cout << "table-size: " << ours->GetTransferFunctionSize() << "\n";
+      std::cout << "intermixed-geometry: " << ours->GetLastIntermixedGeometry() << "\n";
       if (vtkDistributedVolumeFrame* frame = ranks > 1 ? ours->GetDistributedFrame() : nullptr)
       {
         // The last frame's split, over the processes.

@@ -11,6 +11,9 @@ For each scene file (Testing/Scenes/NAME.json) it writes variants that add
   - gradient opacity: factor 0 at magnitude 0 rising to 1 at 5% of the
     data's value range per voxel (flat insides fade, edges stay);
   - both;
+  - opaque geometry: the plain scene with an opaque sphere at the volume's
+    centre (apvRenderVolume --geometry sphere), which every mapper
+    intermixes per pixel (IntermixIntersectingGeometry for both CPU mappers);
 and renders every variant with our mapper (adaptive default; uniform at 1/2
 voxel) and fixed point at 1/2 voxel, --rounds times INTERLEAVED (every
 configuration once per round). A run's time is its median frame
@@ -37,7 +40,10 @@ EFFECTS = {
     "lit": {"shade": True, "ambient": 0.2, "diffuse": 0.7, "specular": 0.3, "specular_power": 20.0},
     "gradient opacity": "GO",
     "lit + gradient opacity": "LIT+GO",
+    "opaque sphere": {},
 }
+# Effects that are not scene keys: the command line's options for them.
+EFFECT_OPTIONS = {"opaque sphere": ["--geometry", "sphere"]}
 
 
 def variant(scene, effect, span):
@@ -118,7 +124,8 @@ def measure(o, tool, source, mappers, work):
             for mapper, args in configs.items():
                 for effect, scene_file in files.items():
                     prefix = os.path.join(work, "%s-%d" % (name, r))
-                    seconds, cmd = run(tool, scene_file, args, o.size, o.threads, o.repeat, prefix)
+                    seconds, cmd = run(tool, scene_file, args + EFFECT_OPTIONS.get(effect, []), o.size,
+                                       o.threads, o.repeat, prefix)
                     results.setdefault(name, {}).setdefault(mapper, {}).setdefault(effect, []).append(seconds)
                     commands.setdefault(name, {}).setdefault(mapper, {})[effect] = cmd
                     print("%s round %d, %s, %s: %.3f s" % (name, r + 1, mapper, effect, seconds), flush=True)
