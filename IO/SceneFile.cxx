@@ -799,66 +799,54 @@ void CheckMetaImageData(const std::string& file, vtkImageData* image)
   }
 }
 
+/// VTK's XML image reader, which keeps the extents of the pieces it read
+/// (a protected member of vtkXMLStructuredDataReader) where
+/// CheckXMLImagePieces can see them.
+class PieceExtentsXMLImageReader : public vtkXMLImageDataReader
+{
+public:
+  static PieceExtentsXMLImageReader* New();
+  vtkTypeMacro(PieceExtentsXMLImageReader, vtkXMLImageDataReader);
+
+  /// The extents of the file's pieces, as its last read found them.
+  std::vector<std::array<long long, 6>> GetPieceExtents() const
+  {
+    std::vector<std::array<long long, 6>> pieces;
+    for (int p = 0; this->PieceExtents && p < this->NumberOfPieces; ++p)
+    {
+      const int* e = this->PieceExtents + 6 * p;
+      pieces.push_back({ e[0], e[1], e[2], e[3], e[4], e[5] });
+    }
+    return pieces;
+  }
+
+protected:
+  PieceExtentsXMLImageReader() = default;
+  ~PieceExtentsXMLImageReader() override = default;
+
+private:
+  PieceExtentsXMLImageReader(const PieceExtentsXMLImageReader&) = delete;
+  void operator=(const PieceExtentsXMLImageReader&) = delete;
+};
+vtkStandardNewMacro(PieceExtentsXMLImageReader);
+
 /// VTK's XML image reader fills only the points its pieces hold: a
 /// WholeExtent larger than its pieces (a damaged header) reads with no
 /// error as an image whose other points are whatever was in memory. So the
 /// pieces' cells must add up to the whole extent's (structured pieces
-/// share faces, not cells), each inside it. Scans the file's text for the
-/// attributes VTK's writers write (`WholeExtent="..."`, `<Piece
-/// Extent="..."`), without decoding the data; a file written otherwise is
-/// left to the reader.
-void CheckXMLImagePieces(const std::string& file)
+/// share faces, not cells), each inside it. The extents are the ones the
+/// reader itself parsed: no second pass over the file.
+void CheckXMLImagePieces(
+  const std::string& file, PieceExtentsXMLImageReader* reader, vtkImageData* image)
 {
-  std::ifstream in(file, std::ios::binary);
-  const std::string wholeKey = "WholeExtent=\"", pieceKey = "<Piece Extent=\"";
-  std::vector<std::array<long long, 6>> found; // the whole extent first, then the pieces
-  bool haveWhole = false;
-  std::string window;
-  std::vector<char> chunk(1 << 20);
-  for (;;)
-  {
-    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
-    const std::streamsize got = in.gcount();
-    if (got <= 0)
-    {
-      break;
-    }
-    window.append(chunk.data(), static_cast<std::size_t>(got));
-    std::size_t consumed = 0;
-    for (;;)
-    {
-      const std::string& key = haveWhole ? pieceKey : wholeKey;
-      const std::size_t at = window.find(key, consumed);
-      const std::size_t end =
-        at == std::string::npos ? std::string::npos : window.find('"', at + key.size());
-      if (end == std::string::npos)
-      {
-        // Keep a tail that may hold the start of a key split across chunks.
-        consumed = at != std::string::npos
-          ? at
-          : (window.size() > 64 ? std::max(consumed, window.size() - 64) : consumed);
-        break;
-      }
-      std::array<long long, 6> e{};
-      std::istringstream numbers(window.substr(at + key.size(), end - at - key.size()));
-      for (long long& v : e)
-      {
-        numbers >> v;
-      }
-      if (!numbers)
-      {
-        return; // not VTK's own layout: the reader's business
-      }
-      found.push_back(e);
-      haveWhole = true;
-      consumed = end;
-    }
-    window.erase(0, consumed);
-  }
-  if (found.size() < 2)
+  const std::vector<std::array<long long, 6>> pieces = reader->GetPieceExtents();
+  if (pieces.empty())
   {
     return;
   }
+  int read[6];
+  image->GetExtent(read);
+  const std::array<long long, 6> whole{ read[0], read[1], read[2], read[3], read[4], read[5] };
   auto cells = [](const std::array<long long, 6>& e)
   {
     long long n = 1;
@@ -868,16 +856,15 @@ void CheckXMLImagePieces(const std::string& file)
     }
     return n;
   };
-  const std::array<long long, 6>& whole = found.front();
   long long covered = 0;
-  for (std::size_t p = 1; p < found.size(); ++p)
+  for (std::size_t p = 0; p < pieces.size(); ++p)
   {
-    const std::array<long long, 6>& e = found[p];
+    const std::array<long long, 6>& e = pieces[p];
     for (int a = 0; a < 3; ++a)
     {
       if (e[2 * a] < whole[2 * a] || e[2 * a + 1] > whole[2 * a + 1] || e[2 * a] > e[2 * a + 1])
       {
-        FailVolume(file, "piece " + std::to_string(p - 1) + " lies outside its WholeExtent");
+        FailVolume(file, "piece " + std::to_string(p) + " lies outside its WholeExtent");
       }
     }
     covered += cells(e);
@@ -1286,9 +1273,9 @@ vtkSmartPointer<vtkImageData> ReadVolume(const VolumeDescription& v, const int* 
   }
   else if (v.Format == "vti")
   {
-    vtkNew<vtkXMLImageDataReader> reader;
+    vtkNew<PieceExtentsXMLImageReader> reader;
     image = RunReader(reader.GetPointer(), v.File);
-    CheckXMLImagePieces(v.File);
+    CheckXMLImagePieces(v.File, reader, image);
   }
   else if (v.Format == "mhd")
   {

@@ -267,6 +267,10 @@ int TestSceneFile(int argc, char* argv[])
       { "dims.vtk", Replace(contents("v.vtk"), "DIMENSIONS 11 4 3", "DIMENSIONS 11 4 9") });
     damaged.push_back({ "dims.vti",
       Replace(contents("v.vti"), "WholeExtent=\"0 10 0 3 0 2\"", "WholeExtent=\"0 10 0 3 0 8\"") });
+    // A piece that claims more than its WholeExtent.
+    damaged.push_back({ "piece.vti",
+      Replace(
+        contents("v.vti"), "<Piece Extent=\"0 10 0 3 0 2\"", "<Piece Extent=\"0 10 0 3 0 8\"") });
     damaged.push_back(
       { "dims.nrrd", Replace(contents("v.nrrd"), "sizes: 11 4 3", "sizes: 11 4 9") });
     damaged.push_back(
