@@ -11,6 +11,7 @@
 
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
+#include "vtkCommunicator.h"
 #include "vtkCompositeDataSet.h"
 #include "vtkDataArray.h"
 #include "vtkDistributedVolumeFrame.h"
@@ -241,6 +242,18 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   // SetWholeVolumeBounds: the caller's whole volume, used by GetBounds.
   bool HasGivenBounds = false;
   double GivenBounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
+  // With several processes, the bounds they agreed on (GetBounds): of the
+  // input object at its modification time, under that controller. Every
+  // process reports the same volume, so that a renderer's culler keeps it
+  // on every process or on none: a process that skipped the collective
+  // frame would leave the others waiting.
+  struct AgreedBounds
+  {
+    vtkDataObject* Input = nullptr;
+    vtkMTimeType Time = 0;
+    vtkMultiProcessController* Controller = nullptr;
+    double Bounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
+  } Agreed;
 
   // The last image.
   int Width = 0;
@@ -1231,26 +1244,73 @@ void vtkAdaptivePreintegratedVolumeMapper::ClearWholeVolumeBounds()
 
 double* vtkAdaptivePreintegratedVolumeMapper::GetBounds()
 {
-  double* bounds = this->Impl->WholeBounds;
-  if (this->Impl->HasGivenBounds)
+  Internals& impl = *this->Impl;
+  double* bounds = impl.WholeBounds;
+  if (impl.HasGivenBounds)
   {
-    std::copy(this->Impl->GivenBounds, this->Impl->GivenBounds + 6, bounds);
+    std::copy(impl.GivenBounds, impl.GivenBounds + 6, bounds);
     return bounds;
   }
   // As VTK's mappers do: a renderer that resets its camera before the
   // first render sees the data's bounds, not an empty input's.
   this->UpdateInput();
   vtkDataObject* input = this->GetInputDataObject(0, 0);
+  this->LocalBounds(input, bounds);
+  vtkMultiProcessController* controller = impl.Controller;
+  if (!controller || controller->GetNumberOfProcesses() < 2)
+  {
+    return bounds;
+  }
+  // The processes' blocks differ (and one may hold none), so each
+  // process's own bounds would let a culler drop the volume on some
+  // processes and not on others. They agree on the union, once per input
+  // object and modification time: the input changes on every process
+  // alike (a pipeline updates on all of them; a script sets each one's
+  // data), so every process makes this collective call at the same point.
+  const vtkMTimeType time = input ? input->GetMTime() : 0;
+  Internals::AgreedBounds& agreed = impl.Agreed;
+  if (agreed.Input != input || agreed.Time != time || agreed.Controller != controller)
+  {
+    // Minima and negated maxima in one reduction; a process without data
+    // contributes +inf.
+    const bool held = vtkMath::AreBoundsInitialized(bounds);
+    double mine[6], all[6];
+    for (int a = 0; a < 3; ++a)
+    {
+      mine[a] = held ? bounds[2 * a] : std::numeric_limits<double>::infinity();
+      mine[3 + a] = held ? -bounds[2 * a + 1] : std::numeric_limits<double>::infinity();
+    }
+    controller->AllReduce(mine, all, 6, vtkCommunicator::MIN_OP);
+    vtkMath::UninitializeBounds(agreed.Bounds);
+    if (std::isfinite(all[0]))
+    {
+      for (int a = 0; a < 3; ++a)
+      {
+        agreed.Bounds[2 * a] = all[a];
+        agreed.Bounds[2 * a + 1] = -all[3 + a];
+      }
+    }
+    agreed.Input = input;
+    agreed.Time = time;
+    agreed.Controller = controller;
+  }
+  std::copy(agreed.Bounds, agreed.Bounds + 6, bounds);
+  return bounds;
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::LocalBounds(vtkDataObject* input, double bounds[6])
+{
   if (auto* composite = vtkCompositeDataSet::SafeDownCast(input))
   {
     composite->GetBounds(bounds);
-    return bounds;
+    return;
   }
   auto* image = vtkImageData::SafeDownCast(input);
   if (!image)
   {
     vtkMath::UninitializeBounds(bounds);
-    return bounds;
+    return;
   }
   // A piece of a distributed frame: the whole extent its pipeline
   // announces, so that every process sees (and resets its camera to) the
@@ -1267,7 +1327,7 @@ double* vtkAdaptivePreintegratedVolumeMapper::GetBounds()
   if (extent[0] > extent[1] || extent[2] > extent[3] || extent[4] > extent[5])
   {
     image->GetBounds(bounds);
-    return bounds;
+    return;
   }
   vtkMath::UninitializeBounds(bounds);
   for (int c = 0; c < 8; ++c)
@@ -1281,7 +1341,6 @@ double* vtkAdaptivePreintegratedVolumeMapper::GetBounds()
       bounds[2 * a + 1] = c == 0 ? p[a] : std::max(bounds[2 * a + 1], p[a]);
     }
   }
-  return bounds;
 }
 
 //------------------------------------------------------------------------------

@@ -314,6 +314,17 @@ public:
   /// processes and an out-of-date input that update is collective (every
   /// process must call GetBounds, or Update the pipeline, before its first
   /// render), unless SetWholeVolumeBounds gave the bounds.
+  ///
+  /// With several processes, unless SetWholeVolumeBounds gave them, the
+  /// processes also agree on the bounds: the first call after the input
+  /// changes (another data object, or a new modification time) is a
+  /// collective reduction, and later calls return its result. So every
+  /// process reports the same volume, including one whose blocks are out
+  /// of view or that holds none, and a renderer's culler keeps the volume
+  /// on every process or on none: a process that skipped the frame would
+  /// leave the others waiting. The renderers of the processes must also
+  /// share one camera, as ParaView's views do (the rays are the root's
+  /// camera's, but each renderer culls with its own).
   double* GetBounds() override;
   ///@{
   /// The whole volume's bounds when the caller knows them: GetBounds then
@@ -439,6 +450,9 @@ private:
   // Brings the input up to date: this process's piece of the whole extent
   // under several processes (UpdatePiece), the whole otherwise.
   void UpdateInput();
+  /// This process's bounds of `input`: the union of its blocks, or an
+  /// image piece's whole extent from the pipeline.
+  void LocalBounds(vtkDataObject* input, double bounds[6]);
 
   // The stages of one render; each throws std::exception on bad input.
   void UpdateTransferFunction(vtkVolumeProperty* property, const double range[2]);

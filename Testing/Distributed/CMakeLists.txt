@@ -40,6 +40,12 @@ add_test(NAME MPI.BadInput.imagesOfScatteredBlocks
 # that miss (most of the image), and a volume made transparent.
 add_test(NAME MPI.AProcessWithoutBlocks
   COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvDistributedTest> --blocks 3 --frames 2)
+# A narrow view of block 2 alone (3 blocks on 4 processes): the blocks of
+# processes 0 and 1 lie outside the view and process 3 holds none, so a
+# culler working from each process's own bounds dropped the volume there
+# and the frame hung on the others; the processes agree on the bounds.
+add_test(NAME MPI.ProcessesOutOfView
+  COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvDistributedTest> --blocks 3 --view 2)
 # A hole: block 4 of 12 missing, as when a piece was cut for another
 # number of processes: it renders, and process 0 warns once.
 add_test(NAME MPI.AHoleInTheVolume

@@ -53,6 +53,10 @@ struct Options
   int Drop = -1;
   int Frames = 1;
   bool Transparent = false;
+  // A narrow view of this block alone (-1: the whole volume in view), so
+  // that a renderer's culler would drop the volume on the processes whose
+  // blocks lie outside the view.
+  int View = -1;
 };
 
 // The whole volume: 49 x 41 x 37 points of a smooth field with structure
@@ -89,6 +93,24 @@ vtkSmartPointer<vtkImageData> Block(const int extent[6], const double spacing[3]
   }
   image->GetPointData()->SetScalars(values);
   return image;
+}
+
+// Aims `renderer` along -z at the centre of `extent`, with a view so
+// narrow (1 degree) that little else of the volume is in it.
+void AimAt(vtkRenderer* renderer, const std::array<int, 6>& extent, const double spacing[3])
+{
+  const double origin[3] = { -3.0, 2.0, 5.0 };
+  double centre[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    centre[a] = origin[a] + spacing[a] * 0.5 * (extent[2 * a] + extent[2 * a + 1]);
+  }
+  vtkCamera* camera = renderer->GetActiveCamera();
+  camera->SetFocalPoint(centre);
+  camera->SetPosition(centre[0], centre[1], centre[2] + 150.0);
+  camera->SetViewUp(0.0, 1.0, 0.0);
+  camera->SetViewAngle(1.0);
+  camera->SetClippingRange(50.0, 300.0);
 }
 
 // The blocks: cuts of unequal sizes along each axis (point indices), so
@@ -316,6 +338,8 @@ int main(int argc, char* argv[])
       o.Frames = std::atoi(value.c_str());
     else if (key == "--transparent")
       o.Transparent = value == "1";
+    else if (key == "--view")
+      o.View = std::atoi(value.c_str());
     else
     {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
@@ -423,6 +447,30 @@ int main(int argc, char* argv[])
     }
     distributed.Mapper->SetInputDataObject(mine);
   }
+  if (o.View >= 0)
+  {
+    AimAt(distributed.Renderer, extents[o.View], spacing);
+  }
+  if (o.Input == "blocks" && o.Bad == "none")
+  {
+    // Every process reports the whole volume's bounds, whatever it holds
+    // (some hold none): a culler then treats the volume alike everywhere.
+    const double origin[3] = { -3.0, 2.0, 5.0 };
+    const double* bounds = distributed.Volume->GetBounds();
+    bool whole = true;
+    for (int a = 0; a < 3; ++a)
+    {
+      whole &= std::fabs(bounds[2 * a] - (origin[a] + spacing[a] * box[2 * a])) < 1e-9 &&
+        std::fabs(bounds[2 * a + 1] - (origin[a] + spacing[a] * box[2 * a + 1])) < 1e-9;
+    }
+    check(whole,
+      "the volume's bounds are the whole volume's on every process (" +
+        std::to_string(distributed.Mapper->GetInputDataObject(0, 0)
+            ? vtkPartitionedDataSet::SafeDownCast(distributed.Mapper->GetInputDataObject(0, 0))
+                ->GetNumberOfPartitions()
+            : 0) +
+        " blocks here)");
+  }
 
   std::vector<std::vector<float>> frames;
   for (int f = 0; f < o.Frames; ++f)
@@ -489,6 +537,11 @@ int main(int argc, char* argv[])
       auto whole = Block(
         std::array<int, 6>{ 0, Points[0] - 1, 0, Points[1] - 1, 0, Points[2] - 1 }.data(), spacing);
       Render serial(o, nullptr, lo, hi);
+      if (o.View >= 0)
+      {
+        AimAt(alone.Renderer, extents[o.View], spacing);
+        AimAt(serial.Renderer, extents[o.View], spacing);
+      }
       vtkNew<vtkRTAnalyticSource> wholeWavelet;
       wholeWavelet->SetWholeExtent(0, Points[0] - 1, 0, Points[1] - 1, 0, Points[2] - 1);
       wholeWavelet->SetCenter(20.0, 18.0, 15.0);
@@ -514,6 +567,12 @@ int main(int argc, char* argv[])
           continue;
         }
         check(MaxAlpha(reference) > 0.3, "the scene shows something");
+        if (o.View >= 0)
+        {
+          check(MaxAlpha(frames[f]) > 0.3,
+            "the block in view is drawn (the processes whose blocks are out of view joined "
+            "the frame)");
+        }
         if (o.Input == "blocks")
         {
           const std::vector<float> one = alone.Frame(f);
