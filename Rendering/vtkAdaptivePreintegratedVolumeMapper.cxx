@@ -9,6 +9,7 @@
 #include "RayCaster.h"
 #include "Shading.h"
 
+#include "vtkCallbackCommand.h"
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
 #include "vtkCommunicator.h"
@@ -42,6 +43,7 @@
 #include "vtkTypeUInt32Array.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
+#include "vtkWeakPointer.h"
 
 #include <algorithm>
 #include <array>
@@ -306,6 +308,48 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
     }
   };
   FrameKey LastFrame;
+
+  // A renderer does not render a volume it culls (out of view) or that is
+  // hidden, and the image above would then still be an earlier frame's.
+  // So the renderer the mapper last rendered in says when each of its
+  // frames starts; a frame that did not reach Render drew none of the
+  // volume, and its result (GetResultImage, WriteOpenEXR) is empty.
+  vtkWeakPointer<vtkRenderer> ObservedRenderer;
+  unsigned long FrameStartObserver = 0;
+  bool ImageIsOfLastFrame = true;
+  int LastFrameSize[2] = { 0, 0 };
+
+  static void OnFrameStart(vtkObject* caller, unsigned long, void* self, void*)
+  {
+    auto* impl = static_cast<Internals*>(self);
+    impl->ImageIsOfLastFrame = false;
+    static_cast<vtkRenderer*>(caller)->GetTiledSize(impl->LastFrameSize, impl->LastFrameSize + 1);
+  }
+
+  void Observe(vtkRenderer* ren)
+  {
+    if (this->ObservedRenderer != ren)
+    {
+      this->StopObserving();
+      vtkNew<vtkCallbackCommand> onStart;
+      onStart->SetClientData(this);
+      onStart->SetCallback(&Internals::OnFrameStart);
+      this->FrameStartObserver = ren->AddObserver(vtkCommand::StartEvent, onStart);
+      this->ObservedRenderer = ren;
+    }
+    this->ImageIsOfLastFrame = true;
+  }
+
+  void StopObserving()
+  {
+    if (vtkRenderer* old = this->ObservedRenderer)
+    {
+      old->RemoveObserver(this->FrameStartObserver);
+    }
+    this->ObservedRenderer = nullptr;
+  }
+
+  ~Internals() { this->StopObserving(); }
 };
 
 //------------------------------------------------------------------------------
@@ -443,6 +487,7 @@ void vtkAdaptivePreintegratedVolumeMapper::Render(vtkRenderer* ren, vtkVolume* v
     vtkErrorMacro("Render needs a renderer and a volume with a vtkVolumeProperty");
     return;
   }
+  this->Impl->Observe(ren);
   vtkMultiProcessController* controller = this->Impl->Controller;
   const int ranks = controller ? std::max(1, controller->GetNumberOfProcesses()) : 1;
   this->UpdateInput();
@@ -1360,8 +1405,33 @@ void vtkAdaptivePreintegratedVolumeMapper::DrawImage(vtkRenderer* ren, vtkVolume
 }
 
 //------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::ClearImageOfUndrawnFrame()
+{
+  Internals& impl = *this->Impl;
+  if (impl.ImageIsOfLastFrame || impl.LastFrameSize[0] <= 0 || impl.LastFrameSize[1] <= 0)
+  {
+    return;
+  }
+  impl.ImageIsOfLastFrame = true;
+  impl.LastFrame.Valid = false;
+  impl.Width = impl.LastFrameSize[0];
+  impl.Height = impl.LastFrameSize[1];
+  const std::size_t pixels = static_cast<std::size_t>(impl.Width) * impl.Height;
+  impl.RGBA.assign(4 * pixels, 0.0f);
+  impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
+  impl.SampleCount.assign(pixels, 0);
+  this->LastNumberOfSamples = 0;
+  this->LastNumberOfCellVisits = 0;
+  this->LastNumberOfPatchVisits = 0;
+  this->LastNumberOfLinearPatchVisits = 0;
+  this->LastNumberOfSteppedPatchVisits = 0;
+  this->LastNumberOfGradientEvaluations = 0;
+}
+
+//------------------------------------------------------------------------------
 bool vtkAdaptivePreintegratedVolumeMapper::GetResultImage(vtkImageData* image)
 {
+  this->ClearImageOfUndrawnFrame();
   const Internals& impl = *this->Impl;
   if (!image || impl.Width <= 0 || impl.Height <= 0)
   {
@@ -1392,6 +1462,7 @@ bool vtkAdaptivePreintegratedVolumeMapper::GetResultImage(vtkImageData* image)
 //------------------------------------------------------------------------------
 bool vtkAdaptivePreintegratedVolumeMapper::WriteOpenEXR(const char* fileName)
 {
+  this->ClearImageOfUndrawnFrame();
   const Internals& impl = *this->Impl;
   if (!fileName || !*fileName)
   {
@@ -1400,7 +1471,8 @@ bool vtkAdaptivePreintegratedVolumeMapper::WriteOpenEXR(const char* fileName)
   }
   if (impl.Width <= 0 || impl.Height <= 0)
   {
-    vtkErrorMacro("WriteOpenEXR: nothing has been rendered yet");
+    vtkErrorMacro("WriteOpenEXR: the volume has not been rendered yet (a renderer does not "
+                  "render a volume outside its view)");
     return false;
   }
   try

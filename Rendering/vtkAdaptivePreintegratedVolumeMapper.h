@@ -358,6 +358,9 @@ public:
   /// premultiplied), "Depth" (float, world distance from the near plane of
   /// the first sample with non-zero opacity, +inf where none) and
   /// "SampleCount" (unsigned int). Returns false if nothing was rendered yet.
+  /// After a frame that did not render the volume (its renderer culled it,
+  /// out of view, or it was hidden) the image is that frame's: empty, and
+  /// the counters below are 0.
   bool GetResultImage(vtkImageData* image);
 
   /// Writes the last rendered image as one OpenEXR file with channels R, G,
@@ -453,6 +456,9 @@ private:
   /// This process's bounds of `input`: the union of its blocks, or an
   /// image piece's whole extent from the pipeline.
   void LocalBounds(vtkDataObject* input, double bounds[6]);
+  /// After a frame of the renderer that did not render the volume (culled,
+  /// hidden), the result is that frame's: empty, of its size.
+  void ClearImageOfUndrawnFrame();
 
   // The stages of one render; each throws std::exception on bad input.
   void UpdateTransferFunction(vtkVolumeProperty* property, const double range[2]);

@@ -197,6 +197,54 @@ bool ZeroSizeViewports(bool composite)
 }
 }
 
+/// A volume the renderer does not render (culled out of view, or hidden)
+/// after a frame that drew it: the result is that frame's, empty and of its
+/// size, with no samples; not the earlier frame's image. Looking back
+/// renders it again.
+bool UndrawnFrames()
+{
+  apvScenes::Scene scene;
+  scene.Image = MakeField(1.0, false, false);
+  scene.Property = MakeProperty(1.0, false);
+  vtkNew<vtkAdaptivePreintegratedVolumeMapper> mapper;
+  apvTest::SceneWindow view(scene, mapper, 48, 40);
+  const auto result = [&](const char* what, bool drawn)
+  {
+    view.Window->Render();
+    vtkNew<vtkImageData> image;
+    const bool has = mapper->GetResultImage(image);
+    const double alpha = has ? image->GetPointData()->GetArray("RGBA")->GetRange(3)[1] : -1.0;
+    const bool sized = has && image->GetNumberOfPoints() == 48 * 40;
+    std::cout << what << ": image " << (sized ? "of the viewport" : "missing or mis-sized")
+              << ", largest alpha " << alpha << ", " << mapper->GetLastNumberOfSamples()
+              << " samples\n";
+    const bool ok = sized &&
+      (drawn ? alpha > 0.1 && mapper->GetLastNumberOfSamples() > 0
+             : alpha == 0.0 && mapper->GetLastNumberOfSamples() == 0);
+    if (!ok)
+    {
+      std::cerr << what << ": expected " << (drawn ? "the volume" : "an empty image") << "\n";
+    }
+    return ok;
+  };
+  vtkCamera* camera = view.Renderer->GetActiveCamera();
+  double position[3], focal[3];
+  camera->GetPosition(position);
+  camera->GetFocalPoint(focal);
+  bool ok = result("in view", true);
+  // Turned to look the other way: the culler drops the volume.
+  camera->SetFocalPoint(
+    2.0 * position[0] - focal[0], 2.0 * position[1] - focal[1], 2.0 * position[2] - focal[2]);
+  ok &= result("looking away (culled)", false);
+  camera->SetFocalPoint(focal);
+  ok &= result("looking back", true);
+  view.Volume->VisibilityOff();
+  ok &= result("hidden", false);
+  view.Volume->VisibilityOn();
+  ok &= result("shown again", true);
+  return ok;
+}
+
 int TestAdaptiveVolumeMapperHardCases(int, char*[])
 {
   bool ok = true;
@@ -258,5 +306,6 @@ int TestAdaptiveVolumeMapperHardCases(int, char*[])
   ok &= largest <= 5e-7;
   ok &= ZeroSizeViewports(false);
   ok &= ZeroSizeViewports(true);
+  ok &= UndrawnFrames();
   return ok ? 0 : 1;
 }
