@@ -885,29 +885,14 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   int width = 0, height = 0, tileOrigin[2];
   ren->GetTiledSizeAndOrigin(&width, &height, tileOrigin, tileOrigin + 1);
   const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * std::max(height, 0);
-  // What makes a new image: cleared only once the last one cannot be
+  // A new image is started (StartImage) only once the last one cannot be
   // reused (below).
-  const auto startImage = [&]()
-  {
-    impl.LastFrame.Valid = false;
-    impl.Width = width;
-    impl.Height = height;
-    impl.RGBA.assign(4 * pixels, 0.0f);
-    impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
-    impl.SampleCount.assign(pixels, 0);
-    this->LastNumberOfSamples = 0;
-    this->LastNumberOfCellVisits = 0;
-    this->LastNumberOfPatchVisits = 0;
-    this->LastNumberOfLinearPatchVisits = 0;
-    this->LastNumberOfSteppedPatchVisits = 0;
-    this->LastNumberOfGradientEvaluations = 0;
-  };
   this->LastImageReused = false;
   this->LastIntermixedGeometry = false;
   impl.DrawDepth = 1e-6;
   if (pixels == 0)
   {
-    startImage();
+    this->StartImage(width, height);
     return;
   }
 
@@ -956,7 +941,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   const int x1 = footprint.Pixels.X1, y1 = footprint.Pixels.Y1;
   if (footprint.Pixels.Empty())
   {
-    startImage();
+    this->StartImage(width, height);
     return;
   }
   // The opaque geometry's depth over the footprint, where rays stop. The
@@ -1001,7 +986,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     ++this->NumberOfReusedImages;
     return;
   }
-  startImage();
+  this->StartImage(width, height);
   impl.LastFrame = std::move(key);
   const std::vector<float>& stopDepth = impl.LastFrame.GeometryDepth;
   const apv::ShadingModel& shading = impl.LastFrame.Shading;
@@ -1125,13 +1110,8 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
     impl.Frame = vtkSmartPointer<vtkDistributedVolumeFrame>::New();
   }
   impl.Frame->SetController(impl.Controller);
-  impl.Width = impl.Height = 0;
-  this->LastNumberOfSamples = 0;
-  this->LastNumberOfCellVisits = 0;
-  this->LastNumberOfPatchVisits = 0;
-  this->LastNumberOfLinearPatchVisits = 0;
-  this->LastNumberOfSteppedPatchVisits = 0;
-  this->LastNumberOfGradientEvaluations = 0;
+  // No image until the frame delivers one (on the root).
+  this->StartImage(0, 0);
   this->TimedFrame(ren, vol,
     [&]()
     {
@@ -1413,10 +1393,17 @@ void vtkAdaptivePreintegratedVolumeMapper::ClearImageOfUndrawnFrame()
     return;
   }
   impl.ImageIsOfLastFrame = true;
+  this->StartImage(impl.LastFrameSize[0], impl.LastFrameSize[1]);
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::StartImage(int width, int height)
+{
+  Internals& impl = *this->Impl;
+  const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * std::max(height, 0);
   impl.LastFrame.Valid = false;
-  impl.Width = impl.LastFrameSize[0];
-  impl.Height = impl.LastFrameSize[1];
-  const std::size_t pixels = static_cast<std::size_t>(impl.Width) * impl.Height;
+  impl.Width = width;
+  impl.Height = height;
   impl.RGBA.assign(4 * pixels, 0.0f);
   impl.Depth.assign(pixels, std::numeric_limits<float>::infinity());
   impl.SampleCount.assign(pixels, 0);

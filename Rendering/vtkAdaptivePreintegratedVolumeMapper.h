@@ -459,6 +459,9 @@ private:
   /// After a frame of the renderer that did not render the volume (culled,
   /// hidden), the result is that frame's: empty, of its size.
   void ClearImageOfUndrawnFrame();
+  /// A new, empty image of width x height, and the last frame's counters at
+  /// 0; the image-reuse key no longer holds.
+  void StartImage(int width, int height);
 
   // The stages of one render; each throws std::exception on bad input.
   void UpdateTransferFunction(vtkVolumeProperty* property, const double range[2]);
