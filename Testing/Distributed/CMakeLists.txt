@@ -41,9 +41,10 @@ add_test(NAME MPI.BadInput.imagesOfScatteredBlocks
 add_test(NAME MPI.AProcessWithoutBlocks
   COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvDistributedTest> --blocks 3 --frames 2)
 # A narrow view of block 2 alone (3 blocks on 4 processes): the blocks of
-# processes 0 and 1 lie outside the view and process 3 holds none, so a
-# culler working from each process's own bounds dropped the volume there
-# and the frame hung on the others; the processes agree on the bounds.
+# processes 0 and 1 lie outside the view (and process 3 holds none), so a
+# culler working from each process's own bounds dropped the volume on 0
+# and 1 and the frame hung on the others; the processes agree on the
+# bounds, and every process must report the whole volume's.
 add_test(NAME MPI.ProcessesOutOfView
   COMMAND ${mpirun} -np 4 $<TARGET_FILE:apvDistributedTest> --blocks 3 --view 2)
 # A hole: block 4 of 12 missing, as when a piece was cut for another
