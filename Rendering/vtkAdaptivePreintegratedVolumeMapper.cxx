@@ -91,6 +91,31 @@ bool HasOpaqueGeometryBesides(vtkRenderer* ren, vtkVolume* volume)
   return false;
 }
 
+// The depth buffer over `pixels` of the viewport (from `tileOrigin`), when
+// `mapper` intermixes geometry and the renderer has opaque geometry besides
+// `volume`; false (and `depth` empty) otherwise.
+bool ReadGeometryDepth(vtkAdaptivePreintegratedVolumeMapper* mapper, vtkRenderer* ren,
+  vtkVolume* volume, const int tileOrigin[2], const apv::PixelRect& pixels,
+  std::vector<float>& depth)
+{
+  depth.clear();
+  if (!mapper->GetIntermixIntersectingGeometry() || pixels.Empty() ||
+    !HasOpaqueGeometryBesides(ren, volume))
+  {
+    return false;
+  }
+  depth.resize(static_cast<std::size_t>(pixels.X1 - pixels.X0) * (pixels.Y1 - pixels.Y0));
+  if (ren->GetRenderWindow()->GetZbufferData(tileOrigin[0] + pixels.X0, tileOrigin[1] + pixels.Y0,
+        tileOrigin[0] + pixels.X1 - 1, tileOrigin[1] + pixels.Y1 - 1, depth.data()) != VTK_OK)
+  {
+    vtkWarningWithObjectMacro(
+      mapper, "could not read the depth buffer: the volume ignores the opaque geometry");
+    depth.clear();
+    return false;
+  }
+  return true;
+}
+
 // The points at which a gradient opacity function is sampled over its range.
 constexpr int GradientOpacitySamples = 1024;
 
@@ -378,7 +403,6 @@ vtkAdaptivePreintegratedVolumeMapper::vtkAdaptivePreintegratedVolumeMapper()
   , LastIntermixedGeometry(false)
   , LastImageReused(false)
   , NumberOfReusedImages(0)
-  , WarnedDistributedGeometry(false)
   , LastNumberOfSamples(0)
   , LastNumberOfCellVisits(0)
   , LastNumberOfPatchVisits(0)
@@ -948,20 +972,10 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   // rays then do all the occluding, so the image is drawn in front of
   // everything (over the geometry it lies in front of).
   std::vector<float> geometryDepth;
-  if (this->IntermixIntersectingGeometry && HasOpaqueGeometryBesides(ren, vol))
+  if (ReadGeometryDepth(this, ren, vol, tileOrigin, footprint.Pixels, geometryDepth))
   {
-    geometryDepth.resize(static_cast<std::size_t>(x1 - x0) * (y1 - y0));
-    if (ren->GetRenderWindow()->GetZbufferData(tileOrigin[0] + x0, tileOrigin[1] + y0,
-          tileOrigin[0] + x1 - 1, tileOrigin[1] + y1 - 1, geometryDepth.data()) == VTK_OK)
-    {
-      this->LastIntermixedGeometry = true;
-      impl.DrawDepth = 1e-6;
-    }
-    else
-    {
-      vtkWarningMacro("could not read the depth buffer: the volume ignores the opaque geometry");
-      geometryDepth.clear();
-    }
+    this->LastIntermixedGeometry = true;
+    impl.DrawDepth = 1e-6;
   }
 
   // The same rays through the same data, transfer functions, options and
@@ -1041,13 +1055,9 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
             }
             if (!stopDepth.empty())
             {
-              const float depth =
-                stopDepth[static_cast<std::size_t>(y - y0) * (x1 - x0) + (x - x0)];
-              double distance;
-              if (depth < 1.0f && rays.DistanceToDepth(x, y, 2.0 * depth - 1.0, distance))
-              {
-                length = std::min(length, distance);
-              }
+              length = std::min(length,
+                rays.StopDistance(
+                  x, y, stopDepth[static_cast<std::size_t>(y - y0) * (x1 - x0) + (x - x0)]));
             }
             const apv::RayResult result = caster->Trace(ray, 0.0, length);
             const std::size_t pixel = static_cast<std::size_t>(y) * width + x;
@@ -1144,13 +1154,6 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
         : this->DistributedCompositing;
       vtkVolumeProperty* property = vol->GetProperty();
       const bool root = !impl.Controller || impl.Controller->GetLocalProcessId() == 0;
-      if (root && this->IntermixIntersectingGeometry && !this->WarnedDistributedGeometry &&
-        HasOpaqueGeometryBesides(ren, vol))
-      {
-        this->WarnedDistributedGeometry = true;
-        vtkWarningMacro("A distributed frame does not stop its rays at opaque geometry yet: the "
-                        "volume is drawn at one depth, in front of geometry inside it");
-      }
       this->LastIntermixedGeometry = false;
       this->LastImageReused = false;
       impl.LastFrame.Valid = false; // the image is the distributed frame's
@@ -1202,10 +1205,16 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
             this->PackageMode == FRAGMENT_PACKAGES ? apv::PackageMode::Fragments
                                                    : apv::PackageMode::Samples,
             TileSize, SMPFor, image, [this](double done) { this->ReportRaysProgress(done); },
-            &footprint);
+            &footprint,
+            [&](const apv::PixelRect& pixels, std::vector<float>& depth)
+            { return ReadGeometryDepth(this, ren, vol, tileOrigin, pixels, depth); });
         });
-      this->LastNumberOfSamples = static_cast<vtkIdType>(impl.Frame->GetLastSummary().Samples);
-      impl.DrawDepth = footprint.AllInFront
+      const vtkDistributedVolumeFrame::Summary& summary = impl.Frame->GetLastSummary();
+      this->LastNumberOfSamples = static_cast<vtkIdType>(summary.Samples);
+      this->LastIntermixedGeometry = summary.IntermixedGeometry;
+      // As in one process: where the rays stopped at the geometry, the
+      // image is drawn in front of everything.
+      impl.DrawDepth = footprint.AllInFront && !summary.IntermixedGeometry
         ? std::min(1.0, std::max(1e-6, 0.5 * (footprint.NearestZ + 1.0)))
         : 1e-6;
       impl.Width = image.Width;

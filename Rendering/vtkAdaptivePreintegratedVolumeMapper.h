@@ -431,7 +431,6 @@ protected:
   bool LastIntermixedGeometry;
   bool LastImageReused;
   int NumberOfReusedImages;
-  bool WarnedDistributedGeometry;
 
   int FillInputPortInformation(int port, vtkInformation* info) override;
 

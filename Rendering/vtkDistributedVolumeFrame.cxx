@@ -619,10 +619,70 @@ void vtkDistributedVolumeFrame::BuildTable(apv::PreintegrationTable& table,
 }
 
 //------------------------------------------------------------------------------
+apv::DistributedFrame::RayStops vtkDistributedVolumeFrame::StopsAtGeometry(
+  const apv::CameraRays& rays, const apv::PixelRect& area, const GeometryDepth& geometry)
+{
+  Internals& impl = *this->Impl;
+  const int size = impl.Size();
+  apv::DistributedFrame::RayStops stops;
+  // The area is the same on every process (the root's rays, the whole
+  // volume), so an empty one is skipped by all alike.
+  if (area.Empty())
+  {
+    return stops;
+  }
+  const std::size_t count = std::size_t(area.X1 - area.X0) * std::size_t(area.Y1 - area.Y0);
+  std::vector<float> depth;
+  int mine = geometry && geometry(area, depth) ? 1 : 0;
+  if (mine && depth.size() != count)
+  {
+    vtkWarningMacro("process " << impl.Rank() << " read " << depth.size()
+                               << " depths of its opaque geometry for " << count
+                               << " pixels: its geometry does not stop the rays");
+    mine = 0;
+  }
+  int any = mine;
+  if (size > 1 && !impl.Controller->AllReduce(&mine, &any, 1, vtkCommunicator::MAX_OP))
+  {
+    throw std::runtime_error("distributed render: reducing the opaque geometry flags failed");
+  }
+  if (!any)
+  {
+    return stops;
+  }
+  if (!mine)
+  {
+    depth.assign(count, 1.0f);
+  }
+  if (size > 1)
+  {
+    std::vector<float> nearest(count);
+    if (!impl.Controller->AllReduce(
+          depth.data(), nearest.data(), vtkIdType(count), vtkCommunicator::MIN_OP))
+    {
+      throw std::runtime_error("distributed render: reducing the opaque geometry's depth failed");
+    }
+    depth.swap(nearest);
+  }
+  stops.Pixels = area;
+  stops.Distance.resize(count);
+  std::size_t k = 0;
+  for (int y = area.Y0; y < area.Y1; ++y)
+  {
+    for (int x = area.X0; x < area.X1; ++x, ++k)
+    {
+      stops.Distance[k] = rays.StopDistance(x, y, depth[k]);
+    }
+  }
+  return stops;
+}
+
+//------------------------------------------------------------------------------
 apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   const apv::RaySettings& settings, const apv::Compositor& compositor, Path path,
   apv::PackageMode mode, int tileSize, const apv::ParallelFor& parallel, apv::FrameImage& image,
-  const apv::DistributedFrame::Progress& progress, apv::Footprint* footprintOut)
+  const apv::DistributedFrame::Progress& progress, apv::Footprint* footprintOut,
+  const GeometryDepth& geometry)
 {
   Internals& impl = *this->Impl;
   const int size = impl.Size();
@@ -664,6 +724,17 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   apv::DistributedFrame frame(
     rays, footprint.Pixels, tileSize, settings, compositor, mode, parallel);
   frame.SetProgress(progress);
+  const bool ownSize = camera.Width == view.Width && camera.Height == view.Height;
+  if (geometry && !ownSize)
+  {
+    vtkWarningMacro("process " << impl.Rank() << " renders " << camera.Width << " x "
+                               << camera.Height << " pixels, the root " << view.Width << " x "
+                               << view.Height << ": its opaque geometry does not stop the rays");
+  }
+  apv::DistributedFrame::RayStops stops =
+    this->StopsAtGeometry(rays, frame.GetTiles().GetArea(), ownSize ? geometry : GeometryDepth());
+  impl.Last.IntermixedGeometry = !stops.Distance.empty();
+  frame.SetRayStops(stops);
 
   apv::MPIFrameCommunicator comm(impl.Controller && size > 1 ? impl.Controller.Get() : nullptr);
   apv::FrameStatistics stats;
@@ -696,8 +767,9 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     // Fragments: each run is composited as it is sampled, so a ray stops
     // inside this region once the region alone is opaque (samples would be
     // placed to the back of the region and composited afterwards).
-    const apv::DistributedFrame alone(rays, footprint.Pixels, tileSize, settings, compositor,
+    apv::DistributedFrame alone(rays, footprint.Pixels, tileSize, settings, compositor,
       apv::PackageMode::Fragments, parallel);
+    alone.SetRayStops(std::move(stops));
     try
     {
       alone.Assemble({ alone.CompositeTiles(alone.SampleBlocks(blocks, 1, stats), 0, 1) }, local);

@@ -131,10 +131,24 @@ public:
     Packages,
     Images
   };
+  /// This process's opaque geometry (an outline, a slice): fills `depth`
+  /// with its window depth in [0, 1] over `pixels` of the view, row by row
+  /// from the bottom, 1 where it has none, and returns true; returns false
+  /// when this process has no opaque geometry in the view, or cannot read
+  /// its depth.
+  using GeometryDepth =
+    std::function<bool(const apv::PixelRect& pixels, std::vector<float>& depth)>;
+  /// With `geometry`, the rays stop at the nearest opaque surface of any
+  /// process, per pixel, as in one process: every process reads its own
+  /// depth (a process whose window is not the root's size has none), and
+  /// the nearest over all of them stops the rays on every process. One
+  /// reduction of a flag per frame learns whether any process has some;
+  /// only then are the depths reduced.
   apv::FrameStatistics Render(const Camera& camera, const apv::RaySettings& settings,
     const apv::Compositor& compositor, Path path, apv::PackageMode mode, int tileSize,
     const apv::ParallelFor& parallel, apv::FrameImage& image,
-    const apv::DistributedFrame::Progress& progress = {}, apv::Footprint* footprint = nullptr);
+    const apv::DistributedFrame::Progress& progress = {}, apv::Footprint* footprint = nullptr,
+    const GeometryDepth& geometry = {});
 
   /// The range over processes of the last frame's sampling seconds (the
   /// paper's load-balance figure), and the sums of bytes; after Render, on
@@ -153,6 +167,8 @@ public:
     double SamplesMax = 0.0;
     double BytesSent = 0.0;
     double GatherBytes = 0.0;
+    /// Whether the opaque geometry of some process stopped the rays.
+    bool IntermixedGeometry = false;
     /// Each process's sampling seconds and samples, by rank.
     std::vector<double> SamplingSecondsPerProcess;
     std::vector<double> SamplesPerProcess;
@@ -174,6 +190,11 @@ protected:
 private:
   vtkDistributedVolumeFrame(const vtkDistributedVolumeFrame&) = delete;
   void operator=(const vtkDistributedVolumeFrame&) = delete;
+
+  // Collective: the stops of the rays over `area` at every process's
+  // opaque geometry (none when no process has any).
+  apv::DistributedFrame::RayStops StopsAtGeometry(
+    const apv::CameraRays& rays, const apv::PixelRect& area, const GeometryDepth& geometry);
 
   struct Internals;
   std::unique_ptr<Internals> Impl;

@@ -785,16 +785,8 @@ int main(int argc, char* argv[])
     vtkNew<vtkActor> sphere;
     if (options.Geometry == "sphere")
     {
-      if (ranks > 1)
-      {
-        // A distributed frame is drawn at one depth, not per pixel against
-        // the z-buffer (README, Status and limits): refuse rather than draw
-        // a wrongly hidden sphere.
-        throw std::runtime_error("--geometry renders on one process only for now (" +
-          std::to_string(ranks) +
-          " processes): a distributed frame does not yet hide "
-          "opaque geometry per pixel");
-      }
+      // Every process draws the same sphere: a distributed frame stops
+      // the rays at the nearest opaque surface of any process.
       double bounds[6];
       volume->GetBounds(bounds);
       vtkNew<vtkSphereSource> source;

@@ -163,6 +163,19 @@ public:
     return std::isfinite(distance);
   }
 
+  /// How far pixel (x, y)'s ray may run from its origin on the near plane
+  /// (in Ray's length units) before the opaque surface that the depth
+  /// buffer holds there, at window depth `depth` in [0, 1], stops it:
+  /// +infinity where the buffer holds no surface (depth 1, the far plane)
+  /// or the point has no distance.
+  double StopDistance(int x, int y, float depth) const
+  {
+    double distance;
+    return depth < 1.0f && this->DistanceToDepth(x, y, 2.0 * depth - 1.0, distance)
+      ? distance
+      : std::numeric_limits<double>::infinity();
+  }
+
   /// The footprint of the index-space box [lo, hi].
   Footprint Cover(const std::array<double, 3>& lo, const std::array<double, 3>& hi) const
   {

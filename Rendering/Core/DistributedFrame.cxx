@@ -166,6 +166,30 @@ DistributedFrame::DistributedFrame(const CameraRays& rays, const PixelRect& area
 }
 
 //------------------------------------------------------------------------------
+void DistributedFrame::SetRayStops(RayStops stops)
+{
+  const PixelRect& r = stops.Pixels;
+  const std::size_t pixels = r.Empty() ? 0 : std::size_t(r.X1 - r.X0) * std::size_t(r.Y1 - r.Y0);
+  if (stops.Distance.size() != pixels)
+  {
+    throw std::invalid_argument("distributed frame: " + std::to_string(stops.Distance.size()) +
+      " ray stops for " + std::to_string(pixels) + " pixels");
+  }
+  this->Stops = std::move(stops);
+}
+
+double DistributedFrame::StoppedLength(int x, int y, double length) const
+{
+  const PixelRect& r = this->Stops.Pixels;
+  if (this->Stops.Distance.empty() || x < r.X0 || x >= r.X1 || y < r.Y0 || y >= r.Y1)
+  {
+    return length;
+  }
+  return std::min(
+    length, this->Stops.Distance[std::size_t(y - r.Y0) * std::size_t(r.X1 - r.X0) + (x - r.X0)]);
+}
+
+//------------------------------------------------------------------------------
 template <typename T>
 std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
   const std::vector<VolumeBlock<T>>& blocks, int ranks, FrameStatistics& stats) const
@@ -244,6 +268,7 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
             {
               continue;
             }
+            length = this->StoppedLength(x, y, length);
             for (int a = 0; a < 3; ++a)
             {
               ray.origin[a] -= block.Offset[a];

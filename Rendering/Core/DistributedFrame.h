@@ -148,6 +148,21 @@ public:
 
   const TileGrid& GetTiles() const { return this->Tiles; }
 
+  /// Opaque geometry in the view (say an outline or a slice): how far each
+  /// pixel's ray may run before an opaque surface stops it, in the length
+  /// units of CameraRays::Ray, row by row over `Pixels`; +infinity where
+  /// nothing stops it, and outside `Pixels`. Every rank must set the same
+  /// stops (the nearest surface of any rank's geometry), so that the rays
+  /// agree. None by default: rays run through the whole volume.
+  struct RayStops
+  {
+    PixelRect Pixels;
+    std::vector<double> Distance;
+  };
+  /// Throws std::invalid_argument when Distance does not hold one value
+  /// per pixel of Pixels.
+  void SetRayStops(RayStops stops);
+
   /// Told the fraction of the frame done on this rank, in [0, 1], by Render
   /// after each phase, on the calling thread.
   using Progress = std::function<void(double)>;
@@ -179,8 +194,13 @@ public:
     const std::vector<VolumeBlock<T>>& blocks, FrameCommunicator& comm, FrameImage& image) const;
 
 private:
+  /// The length of pixel (x, y)'s ray, `length` as CameraRays::Ray gave
+  /// it, shortened to where opaque geometry stops it.
+  double StoppedLength(int x, int y, double length) const;
+
   CameraRays Rays;
   TileGrid Tiles;
+  RayStops Stops;
   RaySettings Settings;
   const Compositor* Composite;
   PackageMode Mode;

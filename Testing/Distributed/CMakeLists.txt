@@ -5,7 +5,7 @@ target_include_directories(apvDistributedTest PRIVATE
   "${PROJECT_SOURCE_DIR}/Rendering" "${PROJECT_SOURCE_DIR}/Rendering/Core")
 target_link_libraries(apvDistributedTest PRIVATE AdaptiveVolume::Rendering
   VTK::ParallelMPI VTK::ParallelCore VTK::ImagingCore VTK::RenderingOpenGL2
-  VTK::RenderingVolumeOpenGL2 VTK::CommonDataModel apv_warnings)
+  VTK::RenderingVolumeOpenGL2 VTK::CommonDataModel VTK::FiltersSources apv_warnings)
 vtk_module_autoinit(TARGETS apvDistributedTest MODULES VTK::RenderingOpenGL2 VTK::RenderingVolumeOpenGL2)
 
 find_program(APV_MPIEXEC NAMES mpiexec REQUIRED)
@@ -53,6 +53,17 @@ add_test(NAME MPI.AHoleInTheVolume
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --drop 4 --frames 2)
 add_test(NAME MPI.TransparentVolume
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --transparent 1)
+# Opaque geometry stops the rays per pixel at the nearest surface of any
+# process: a sphere drawn by process 1 alone (process 0's window has none),
+# by every process with fragments, and beside pieces (whole images). The
+# image must equal the same blocks with the sphere on one process, and
+# the whole volume with it (which one process intermixes on its own).
+add_test(NAME MPI.OpaqueGeometry.np2.oneProcessDraws
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --geometry 1 --frames 2)
+add_test(NAME MPI.OpaqueGeometry.np3.fragments
+  COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --geometry -2 --package fragments)
+add_test(NAME MPI.OpaqueGeometry.np2.pieces
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --input pieces --geometry 0)
 # Bad input on one process is an error on every process, and no hang.
 foreach(bad spacing overlap huge grid)
   add_test(NAME MPI.BadInput.${bad}

@@ -6,10 +6,12 @@
 //   apvDistributedTest [--package samples|fragments] [--sampling adaptive|uniform]
 //     [--input blocks|pieces] [--blocks N] [--drop B] [--frames N] [--transparent]
 //     [--bad spacing|overlap|huge|grid|images|none] [--compositing auto|packages|images]
+//     [--view B] [--geometry R]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
 
+#include "vtkActor.h"
 #include "vtkCallbackCommand.h"
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
@@ -21,11 +23,13 @@
 #include "vtkPartitionedDataSet.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
+#include "vtkPolyDataMapper.h"
 #include "vtkRTAnalyticSource.h"
 #include "vtkRectilinearGrid.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSmartPointer.h"
+#include "vtkSphereSource.h"
 #include "vtkTrivialProducer.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
@@ -57,6 +61,9 @@ struct Options
   // that a renderer's culler would drop the volume on the processes whose
   // blocks lie outside the view.
   int View = -1;
+  // The process that draws an opaque sphere inside the volume (-1: none,
+  // -2: every process): its surface stops the rays of every process.
+  int Geometry = -1;
 };
 
 // The whole volume: 49 x 41 x 37 points of a smooth field with structure
@@ -255,6 +262,22 @@ struct Render
     return {};
   }
 
+  // An opaque sphere inside the volume, off its centre so that it shows
+  // beside the volume's front as well as behind it.
+  void AddSphere()
+  {
+    vtkNew<vtkSphereSource> source;
+    source->SetCenter(16.0, 22.0, 26.0);
+    source->SetRadius(8.0);
+    source->SetThetaResolution(48);
+    source->SetPhiResolution(48);
+    vtkNew<vtkPolyDataMapper> mapper;
+    mapper->SetInputConnection(source->GetOutputPort());
+    vtkNew<vtkActor> actor;
+    actor->SetMapper(mapper);
+    this->Renderer->AddActor(actor);
+  }
+
   std::vector<float> Frame(int frame)
   {
     this->Renderer->GetActiveCamera()->Azimuth(frame == 0 ? 0.0 : 7.0);
@@ -340,6 +363,8 @@ int main(int argc, char* argv[])
       o.Transparent = value == "1";
     else if (key == "--view")
       o.View = std::atoi(value.c_str());
+    else if (key == "--geometry")
+      o.Geometry = std::atoi(value.c_str());
     else
     {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
@@ -451,6 +476,10 @@ int main(int argc, char* argv[])
   {
     AimAt(distributed.Renderer, extents[o.View], spacing);
   }
+  if (o.Geometry == -2 || o.Geometry == rank)
+  {
+    distributed.AddSphere();
+  }
   if (o.Input == "blocks" && o.Bad == "none")
   {
     // Every process reports the whole volume's bounds, whatever it holds
@@ -507,6 +536,13 @@ int main(int argc, char* argv[])
     check(progress.empty(),
       "progress goes from 0 to 1 through the phases" +
         (progress.empty() ? std::string() : ": " + progress));
+    if (o.Geometry != -1)
+    {
+      // Every process's rays stopped at the sphere, wherever it is drawn.
+      check(distributed.Mapper->GetLastIntermixedGeometry(),
+        "the rays stopped at the opaque geometry of process " +
+          (o.Geometry == -2 ? std::string("every process") : std::to_string(o.Geometry)));
+    }
     // Pieces are boxes: the automatic choice composites images there.
     const int inUse = distributed.Mapper->GetDistributedCompositingInUse();
     if (o.Compositing != "auto" || o.Input == "pieces")
@@ -542,6 +578,15 @@ int main(int argc, char* argv[])
         AimAt(alone.Renderer, extents[o.View], spacing);
         AimAt(serial.Renderer, extents[o.View], spacing);
       }
+      // The same sphere in the one-process renders (which intermix it as
+      // one process does), and the whole volume without it, to see that it
+      // hides something.
+      Render withoutGeometry(o, nullptr, lo, hi);
+      if (o.Geometry != -1)
+      {
+        alone.AddSphere();
+        serial.AddSphere();
+      }
       vtkNew<vtkRTAnalyticSource> wholeWavelet;
       wholeWavelet->SetWholeExtent(0, Points[0] - 1, 0, Points[1] - 1, 0, Points[2] - 1);
       wholeWavelet->SetCenter(20.0, 18.0, 15.0);
@@ -554,6 +599,7 @@ int main(int argc, char* argv[])
       {
         serial.Mapper->SetInputData(whole);
       }
+      withoutGeometry.Mapper->SetInputConnection(serial.Mapper->GetInputConnection(0, 0));
       if (o.Input == "blocks")
       {
         alone.Mapper->SetInputDataObject(all);
@@ -567,6 +613,13 @@ int main(int argc, char* argv[])
           continue;
         }
         check(MaxAlpha(reference) > 0.3, "the scene shows something");
+        if (o.Geometry != -1)
+        {
+          const double hidden = MaxDifference(withoutGeometry.Frame(f), reference);
+          check(serial.Mapper->GetLastIntermixedGeometry() && hidden > 0.05,
+            "frame " + std::to_string(f) + ": the sphere hides part of the volume in one " +
+              "process (largest change " + std::to_string(hidden) + ")");
+        }
         if (o.View >= 0)
         {
           check(MaxAlpha(frames[f]) > 0.3,

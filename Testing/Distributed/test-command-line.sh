@@ -39,6 +39,24 @@ for run in "2 packages samples" "3 packages fragments" "3 images samples"; do
   fi
   took "$name"
 done
+# An opaque sphere in the volume (--geometry sphere), drawn by every
+# process: the distributed rays stop at it per pixel, as one process's do.
+if "$renderer" "${common[@]}" --geometry sphere --output "$temp/sphere-one" > "$temp/sphere-one.log" 2>&1 &&
+  timeout --kill-after=10 120 "$mpiexec" --allow-run-as-root --oversubscribe -np 2 \
+    "$renderer" "${common[@]}" --geometry sphere --output "$temp/sphere-np2" > "$temp/sphere-np2.log" 2>&1; then
+  psnr=$("$compare" --reference "$temp/sphere-one.exr" --image "$temp/sphere-np2.exr" | sed -n 's/^psnr-db: //p')
+  hidden=$("$compare" --reference "$temp/one.exr" --image "$temp/sphere-np2.exr" | sed -n 's/^psnr-db: //p')
+  if ! grep -q "^intermixed-geometry: 1" "$temp/sphere-np2.log"; then
+    echo "FAILED: the sphere on 2 processes was not intermixed"; fail=1
+  elif ! awk -v p="$psnr" -v h="$hidden" 'BEGIN { exit !(p > 80 && h < 60) }'; then
+    echo "FAILED: the sphere on 2 processes: PSNR $psnr dB against one process with it (want > 80), $hidden dB against none (want < 60)"; fail=1
+  else
+    echo "sphere on 2 processes: PSNR $psnr dB against one process with it, $hidden dB against the volume alone"
+  fi
+else
+  echo "FAILED: the sphere did not render"; tail -5 "$temp"/sphere-*.log; fail=1
+fi
+took "sphere"
 # A raw volume, read by slices: the cranium CT as raw int16 (when the build
 # extracted it) with the cranium scene's camera and transfer function.
 raw=$(dirname "$renderer")/../Data/cranium-int16-256x256x108.raw

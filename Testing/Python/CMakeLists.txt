@@ -168,7 +168,8 @@ set_tests_properties(ParaView.RenderScene.WrongDims PROPERTIES LABELS "paraview;
   ENVIRONMENT "${plugin_environment}")
 
 # The partitioner's scattered patches beside an opaque box: on 2 processes
-# the same image as on 1 (measured RMSE 0.009/255, at most 1/255).
+# the same image as on 1 (measured RMSE 0.002/255, at most 1/255), the
+# rays stopped at the box on both.
 set(with_geometry "${CMAKE_CURRENT_SOURCE_DIR}/RenderVolumeWithGeometry.py" "${engine}"
   "${out}/partitioned/engine.patches.json")
 add_test(NAME ParaView.VolumeWithGeometry.np1
@@ -178,7 +179,8 @@ set_tests_properties(ParaView.VolumeWithGeometry.np1 PROPERTIES LABELS paraview 
   ENVIRONMENT "${plugin_environment}")
 add_test(NAME ParaView.VolumeWithGeometry.np2
   COMMAND ${compare} --image "${out}/with-geometry-np2.png"
-    --reference "${out}/with-geometry-np1.png" --expect "processes: 2" --timeout 240 --
+    --reference "${out}/with-geometry-np1.png" --expect "processes: 2"
+    --expect "intermixed-geometry: 1" --timeout 240 --
     ${mpirun} -np 2 "${APV_PVBATCH}" ${with_geometry} "${out}/with-geometry-np2.png")
 set_tests_properties(ParaView.VolumeWithGeometry.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
   FIXTURES_REQUIRED apv_pv_with_geometry ENVIRONMENT "${plugin_environment}")

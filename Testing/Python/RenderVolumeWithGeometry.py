@@ -2,8 +2,8 @@
 files) rendered with the Adaptive Preintegrated Volume representation next
 to an opaque box, the case where ParaView's ordered compositing of the
 other representations must not cut through the volume's image: on K
-processes the image must equal the one-process image (ParaView.
-VolumeWithGeometry.*).
+processes the image must equal the one-process image, and on both the
+volume's rays stop at the box per pixel (ParaView.VolumeWithGeometry.*).
 
 Usage: [mpiexec -n K] pvbatch RenderVolumeWithGeometry.py SCENE.json PATCH_INDEX OUTPUT.png
 """
@@ -36,3 +36,8 @@ pvs._DisableFirstRenderCameraReset()
 pvs.Render(view)
 apv_paraview.save_screenshot(output, view, view.ViewSize)
 print("processes: %d" % apv_paraview.process_count())
+# The rays stop at the box per pixel, on one process as on several (the
+# distributed frame reduces every process's depth buffer).
+if not apv_paraview.adaptive_mapper(volume).GetLastIntermixedGeometry():
+    raise SystemExit("the volume's rays did not stop at the box")
+print("intermixed-geometry: 1")

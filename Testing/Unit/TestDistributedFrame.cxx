@@ -9,7 +9,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace
@@ -284,12 +287,14 @@ struct Scene
 
 // Runs the frame on `ranks` simulated processes, blocks dealt round robin.
 apv::FrameImage RenderOn(int ranks, const std::vector<Block>& blocks, const apv::CameraRays& rays,
-  const Scene& setup, apv::PackageMode mode, apv::FrameStatistics* total = nullptr)
+  const Scene& setup, apv::PackageMode mode, apv::FrameStatistics* total = nullptr,
+  const apv::DistributedFrame::RayStops& stops = {})
 {
   const apv::Footprint whole = rays.Cover({ 0.0, 0.0, 0.0 },
     { double(setup.Whole.Cells()[0]), double(setup.Whole.Cells()[1]),
       double(setup.Whole.Cells()[2]) });
-  const apv::DistributedFrame frame(rays, whole.Pixels, 8, setup.Settings, *setup.Composite, mode);
+  apv::DistributedFrame frame(rays, whole.Pixels, 8, setup.Settings, *setup.Composite, mode);
+  frame.SetRayStops(stops);
   std::vector<std::vector<std::vector<std::uint8_t>>> sent(ranks);
   apv::FrameStatistics stats;
   for (int r = 0; r < ranks; ++r)
@@ -322,7 +327,8 @@ apv::FrameImage RenderOn(int ranks, const std::vector<Block>& blocks, const apv:
 }
 
 // The single-process render of the whole volume, one ray at a time.
-apv::FrameImage RenderWhole(const apv::CameraRays& rays, const Scene& setup, int patchSize = 8)
+apv::FrameImage RenderWhole(const apv::CameraRays& rays, const Scene& setup, int patchSize = 8,
+  const std::function<double(int, int)>& stop = {})
 {
   apv::PatchGrid patches(setup.Whole.Cells(), patchSize);
   patches.ComputeStatistics(setup.Whole.View());
@@ -341,7 +347,8 @@ apv::FrameImage RenderWhole(const apv::CameraRays& rays, const Scene& setup, int
       double length;
       if (rays.Ray(x, y, ray, length))
       {
-        const apv::RayResult r = caster.Trace(ray, 0.0, length);
+        const apv::RayResult r =
+          caster.Trace(ray, 0.0, stop ? std::min(length, stop(x, y)) : length);
         const std::size_t p = std::size_t(y) * rays.GetWidth() + x;
         std::copy(r.RGBA.begin(), r.RGBA.end(), image.RGBA.begin() + 4 * p);
       }
@@ -494,6 +501,87 @@ TEST(DistributedFrame, StaysCloseToTheWholeVolumeAcrossFaces)
       method == apv::SamplingMethod::Uniform ? "uniform_rms" : "adaptive_rms", std::to_string(rms));
     EXPECT_LE(MaxDifference(whole, distributed), 5e-3);
     EXPECT_LE(rms, 1e-4);
+  }
+}
+
+// Opaque geometry: rays stop where the stops say (a surface half way along
+// the rays of the left half of the image, none on the right), at every
+// process count, as one process stopping its rays there; pixels without a
+// stop are those of the frame without stops, exactly.
+TEST(DistributedFrame, RaysStopWhereTheStopsSay)
+{
+  const Scene setup(apv::SamplingMethod::Adaptive, apv::defaults::TerminationOpacity);
+  const std::vector<Block> blocks = setup.Blocks();
+  const apv::CameraRays rays = Oblique(setup.Whole.Cells(), 96, 80);
+  const int middle = 48;
+  auto stopAt = [&rays, middle](int x, int y)
+  {
+    apv::IndexRay ray;
+    double length = 0.0;
+    return x < middle && rays.Ray(x, y, ray, length) ? 0.5 * length
+                                                     : std::numeric_limits<double>::infinity();
+  };
+  // Over a part of the image only: pixels outside it are not stopped.
+  apv::DistributedFrame::RayStops stops;
+  stops.Pixels = { 4, 2, 90, 78 };
+  for (int y = stops.Pixels.Y0; y < stops.Pixels.Y1; ++y)
+  {
+    for (int x = stops.Pixels.X0; x < stops.Pixels.X1; ++x)
+    {
+      stops.Distance.push_back(stopAt(x, y));
+    }
+  }
+  auto stopInside = [&](int x, int y)
+  {
+    const apv::PixelRect& r = stops.Pixels;
+    return x >= r.X0 && x < r.X1 && y >= r.Y0 && y < r.Y1 ? stopAt(x, y)
+                                                          : std::numeric_limits<double>::infinity();
+  };
+  const apv::FrameImage free = RenderOn(1, blocks, rays, setup, apv::PackageMode::Samples);
+  const apv::FrameImage one =
+    RenderOn(1, blocks, rays, setup, apv::PackageMode::Samples, nullptr, stops);
+  for (apv::PackageMode mode : { apv::PackageMode::Samples, apv::PackageMode::Fragments })
+  {
+    const apv::FrameImage many = RenderOn(3, blocks, rays, setup, mode, nullptr, stops);
+    EXPECT_LE(MaxDifference(RenderOn(1, blocks, rays, setup, mode, nullptr, stops), many), 1e-6);
+  }
+  const apv::FrameImage whole = RenderWhole(rays, setup, 8, stopInside);
+  EXPECT_LE(MaxDifference(whole, one), 5e-3);
+  double changed = 0.0;
+  for (int y = 0; y < rays.GetHeight(); ++y)
+  {
+    for (int x = 0; x < rays.GetWidth(); ++x)
+    {
+      const std::size_t p = 4 * (std::size_t(y) * rays.GetWidth() + x);
+      const bool stopped = std::isfinite(stopInside(x, y));
+      for (int c = 0; c < 4; ++c)
+      {
+        if (stopped)
+        {
+          changed = std::max(changed, double(std::fabs(free.RGBA[p + c] - one.RGBA[p + c])));
+        }
+        else
+        {
+          ASSERT_EQ(free.RGBA[p + c], one.RGBA[p + c]) << "pixel " << x << "," << y;
+        }
+      }
+    }
+  }
+  EXPECT_GT(changed, 0.05) << "the stops must hide part of the volume";
+
+  // One stop per pixel of its rectangle, or an error that says so.
+  apv::DistributedFrame frame(
+    rays, { 0, 0, 96, 80 }, 8, setup.Settings, *setup.Composite, apv::PackageMode::Samples);
+  apv::DistributedFrame::RayStops wrong = stops;
+  wrong.Distance.pop_back();
+  try
+  {
+    frame.SetRayStops(wrong);
+    ADD_FAILURE() << "stops of the wrong size were taken";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("ray stops for"), std::string::npos) << e.what();
   }
 }
 
