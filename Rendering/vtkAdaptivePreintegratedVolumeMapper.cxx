@@ -1153,18 +1153,9 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
         ? (whole.EveryProcessIsOneBox ? IMAGE_COMPOSITING : PACKAGE_COMPOSITING)
         : this->DistributedCompositing;
       vtkVolumeProperty* property = vol->GetProperty();
-      const bool root = !impl.Controller || impl.Controller->GetLocalProcessId() == 0;
       this->LastIntermixedGeometry = false;
       this->LastImageReused = false;
       impl.LastFrame.Valid = false; // the image is the distributed frame's
-      // Gradients at block faces need the neighbours' points (ghost
-      // layers), which the distributed input does not carry yet.
-      const double identity[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
-      if (root && ShadingOf(ren, property, identity).NeedsGradients())
-      {
-        vtkWarningMacro("Shading and gradient opacity are not supported in distributed frames "
-                        "yet; rendering without them (no gradients computed)");
-      }
       this->UpdateTransferFunction(property, whole.Range);
       impl.Frame->UpdatePatches(this->PatchSize, impl.TransferFunction);
 
@@ -1207,10 +1198,12 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
             TileSize, SMPFor, image, [this](double done) { this->ReportRaysProgress(done); },
             &footprint,
             [&](const apv::PixelRect& pixels, std::vector<float>& depth)
-            { return ReadGeometryDepth(this, ren, vol, tileOrigin, pixels, depth); });
+            { return ReadGeometryDepth(this, ren, vol, tileOrigin, pixels, depth); },
+            ShadingOf(ren, property, indexToWorld->GetData()));
         });
       const vtkDistributedVolumeFrame::Summary& summary = impl.Frame->GetLastSummary();
       this->LastNumberOfSamples = static_cast<vtkIdType>(summary.Samples);
+      this->LastNumberOfGradientEvaluations = static_cast<vtkIdType>(summary.GradientEvaluations);
       this->LastIntermixedGeometry = summary.IntermixedGeometry;
       // As in one process: where the rays stopped at the geometry, the
       // image is drawn in front of everything.

@@ -1,5 +1,6 @@
 #include "vtkDistributedVolumeFrame.h"
 
+#include "GhostLayers.h"
 #include "MPIFrameCommunicator.h"
 #include "PatchGrid.h"
 #include "PreintegrationTable.h"
@@ -76,6 +77,61 @@ void FromArray(const apv::Matrix4& a, vtkMatrix4x4* m)
 {
   m->DeepCopy(a.data());
 }
+
+// The root's shading model on every process (its lights follow the root's
+// camera, which every process's rays use).
+apv::ShadingModel BroadcastShading(const apv::ShadingModel& mine, vtkMultiProcessController* c)
+{
+  std::vector<double> m = { double(mine.Shade), mine.Ambient, mine.Diffuse, mine.Specular,
+    mine.SpecularPower, double(mine.TwoSidedLighting), mine.GradientMagnitudeScale,
+    mine.GradientOpacity.Minimum, mine.GradientOpacity.Maximum,
+    double(mine.GradientOpacity.Values.size()), double(mine.Lights.size()) };
+  m.insert(m.end(), mine.IndexToWorld.begin(), mine.IndexToWorld.end());
+  m.insert(m.end(), mine.GradientOpacity.Values.begin(), mine.GradientOpacity.Values.end());
+  for (const apv::DirectionalLight& l : mine.Lights)
+  {
+    for (const std::array<double, 3>* v : { &l.ToLight, &l.Ambient, &l.Diffuse, &l.Specular })
+    {
+      m.insert(m.end(), v->begin(), v->end());
+    }
+  }
+  vtkIdType length = vtkIdType(m.size());
+  if (!c->Broadcast(&length, 1, 0))
+  {
+    throw std::runtime_error("distributed render: broadcasting the shading failed");
+  }
+  m.resize(std::size_t(length));
+  if (!c->Broadcast(m.data(), length, 0))
+  {
+    throw std::runtime_error("distributed render: broadcasting the shading failed");
+  }
+  apv::ShadingModel s;
+  s.Shade = m[0] != 0.0;
+  s.Ambient = m[1];
+  s.Diffuse = m[2];
+  s.Specular = m[3];
+  s.SpecularPower = m[4];
+  s.TwoSidedLighting = m[5] != 0.0;
+  s.GradientMagnitudeScale = m[6];
+  s.GradientOpacity.Minimum = m[7];
+  s.GradientOpacity.Maximum = m[8];
+  const std::size_t values = std::size_t(m[9]), lights = std::size_t(m[10]);
+  std::size_t at = 11;
+  std::copy(m.begin() + at, m.begin() + at + 9, s.IndexToWorld.begin());
+  at += 9;
+  s.GradientOpacity.Values.assign(m.begin() + at, m.begin() + at + values);
+  at += values;
+  s.Lights.resize(lights);
+  for (apv::DirectionalLight& l : s.Lights)
+  {
+    for (std::array<double, 3>* v : { &l.ToLight, &l.Ambient, &l.Diffuse, &l.Specular })
+    {
+      std::copy(m.begin() + at, m.begin() + at + 3, v->begin());
+      at += 3;
+    }
+  }
+  return s;
+}
 } // namespace
 
 //------------------------------------------------------------------------------
@@ -98,8 +154,18 @@ struct vtkDistributedVolumeFrame::Internals
     vtkDataArray* PatchScalars = nullptr;
     vtkMTimeType PatchTime = 0;
     int PatchSize = -1;
+    // Shaded frames: the block's points with a ghost layer where the
+    // volume goes on beyond a face (UpdateGhosts); kept while no block
+    // changes.
+    apv::GhostedBlock Ghosted;
+    vtkDataArray* GhostScalars = nullptr;
+    vtkMTimeType GhostTime = 0;
   };
   std::vector<LocalBlock> Blocks;
+  // Every process's blocks, in the order every process gathered them.
+  std::vector<apv::BlockPlacement> AllBlocks;
+  // The placement the ghost layers were exchanged for.
+  std::vector<apv::BlockPlacement> GhostLayout;
   std::size_t InputBlocks = 0;
   WholeVolume Whole{};
   vtkSmartPointer<vtkPremultipliedCompositer> Compositer;
@@ -522,9 +588,18 @@ vtkDistributedVolumeFrame::WholeVolume vtkDistributedVolumeFrame::Prepare(
         block.PatchScalars = old.PatchScalars;
         block.PatchTime = old.PatchTime;
         block.PatchSize = old.PatchSize;
+        block.Ghosted = std::move(old.Ghosted);
+        block.GhostScalars = old.GhostScalars;
+        block.GhostTime = old.GhostTime;
         break;
       }
     }
+  }
+  impl.AllBlocks.clear();
+  for (const Gathered& g : gathered)
+  {
+    impl.AllBlocks.push_back(
+      { g.Rank, g.Grid, { int(g.Info.Cells[0]), int(g.Info.Cells[1]), int(g.Info.Cells[2]) } });
   }
   impl.Blocks = std::move(blocks);
   impl.InputBlocks = inputBlocks;
@@ -619,6 +694,69 @@ void vtkDistributedVolumeFrame::BuildTable(apv::PreintegrationTable& table,
 }
 
 //------------------------------------------------------------------------------
+void vtkDistributedVolumeFrame::UpdateGhosts()
+{
+  Internals& impl = *this->Impl;
+  const int size = impl.Size();
+  // A layer is stale when any block of any process changed: the
+  // neighbours' values are in it. Decided together, as the exchange is.
+  int stale = impl.GhostLayout == impl.AllBlocks ? 0 : 1;
+  for (const Internals::LocalBlock& b : impl.Blocks)
+  {
+    stale |=
+      b.Ghosted.Values.empty() || b.GhostScalars != b.Scalars || b.GhostTime < b.Scalars->GetMTime()
+      ? 1
+      : 0;
+  }
+  int anyStale = stale;
+  if (size > 1 && !impl.Controller->AllReduce(&stale, &anyStale, 1, vtkCommunicator::MAX_OP))
+  {
+    throw std::runtime_error("distributed render: agreeing on the ghost layers failed");
+  }
+  if (!anyStale)
+  {
+    return;
+  }
+  const apv::GhostLayers layers(impl.AllBlocks, impl.Whole.Cells, impl.Rank(),
+    std::size_t(vtkDataArray::GetDataTypeSize(impl.Whole.ScalarType)));
+  std::vector<const void*> values;
+  for (const Internals::LocalBlock& b : impl.Blocks)
+  {
+    values.push_back(b.Scalars->GetVoidPointer(0));
+  }
+  std::vector<apv::GhostedBlock> ghosted = layers.Copy(values);
+  apv::MPIFrameCommunicator comm(impl.Controller && size > 1 ? impl.Controller.Get() : nullptr);
+  const std::vector<std::vector<std::uint8_t>> incoming = comm.AllToAll(layers.Pack(values, size));
+  std::string failure;
+  try
+  {
+    layers.Unpack(incoming, ghosted);
+  }
+  catch (const std::exception& e)
+  {
+    failure = e.what();
+  }
+  // The others go on to the frame's next exchange: they must hear of it.
+  if (!comm.AllSucceeded(failure.empty()))
+  {
+    for (Internals::LocalBlock& b : impl.Blocks)
+    {
+      b.Ghosted = {};
+    }
+    throw std::runtime_error(failure.empty()
+        ? "distributed render: the ghost layers failed on another process"
+        : "distributed render: " + failure);
+  }
+  for (std::size_t i = 0; i < impl.Blocks.size(); ++i)
+  {
+    impl.Blocks[i].Ghosted = std::move(ghosted[i]);
+    impl.Blocks[i].GhostScalars = impl.Blocks[i].Scalars;
+    impl.Blocks[i].GhostTime = impl.Blocks[i].Scalars->GetMTime();
+  }
+  impl.GhostLayout = impl.AllBlocks;
+}
+
+//------------------------------------------------------------------------------
 apv::DistributedFrame::RayStops vtkDistributedVolumeFrame::StopsAtGeometry(
   const apv::CameraRays& rays, const apv::PixelRect& area, const GeometryDepth& geometry)
 {
@@ -682,7 +820,7 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   const apv::RaySettings& settings, const apv::Compositor& compositor, Path path,
   apv::PackageMode mode, int tileSize, const apv::ParallelFor& parallel, apv::FrameImage& image,
   const apv::DistributedFrame::Progress& progress, apv::Footprint* footprintOut,
-  const GeometryDepth& geometry)
+  const GeometryDepth& geometry, const apv::ShadingModel& shading)
 {
   Internals& impl = *this->Impl;
   const int size = impl.Size();
@@ -721,9 +859,19 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   {
     *footprintOut = footprint;
   }
+  // Shaded: the root's model, gradients from ghost layers, and fragments
+  // (a sample's shade needs the gradients of the block that holds it).
+  const apv::ShadingModel model = size > 1 ? BroadcastShading(shading, impl.Controller) : shading;
+  const bool shaded = model.NeedsGradients();
+  if (shaded)
+  {
+    this->UpdateGhosts();
+    mode = apv::PackageMode::Fragments;
+  }
   apv::DistributedFrame frame(
     rays, footprint.Pixels, tileSize, settings, compositor, mode, parallel);
   frame.SetProgress(progress);
+  frame.SetShading(&model);
   const bool ownSize = camera.Width == view.Width && camera.Height == view.Height;
   if (geometry && !ownSize)
   {
@@ -746,9 +894,18 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     {
       const std::array<std::ptrdiff_t, 3> strides = { 1, b.Cells[0] + 1,
         static_cast<std::ptrdiff_t>(b.Cells[0] + 1) * (b.Cells[1] + 1) };
-      blocks.push_back({ apv::PatchView<T>{
-                           static_cast<const T*>(b.Scalars->GetVoidPointer(0)), strides, b.Cells },
-        b.Offset, b.Patches.get() });
+      apv::VolumeBlock<T> block{
+        apv::PatchView<T>{ static_cast<const T*>(b.Scalars->GetVoidPointer(0)), strides, b.Cells },
+        b.Offset, b.Patches.get()
+      };
+      if (shaded)
+      {
+        const std::array<int, 3>& g = b.Ghosted.Points;
+        block.GradientPoints = { reinterpret_cast<const T*>(b.Ghosted.Values.data()),
+          { 1, g[0], static_cast<std::ptrdiff_t>(g[0]) * g[1] }, { g[0] - 1, g[1] - 1, g[2] - 1 } };
+        block.GradientOffset = b.Ghosted.Low;
+      }
+      blocks.push_back(block);
     }
     if (path == Path::Packages)
     {
@@ -770,6 +927,7 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     apv::DistributedFrame alone(rays, footprint.Pixels, tileSize, settings, compositor,
       apv::PackageMode::Fragments, parallel);
     alone.SetRayStops(std::move(stops));
+    alone.SetShading(&model);
     try
     {
       alone.Assemble({ alone.CompositeTiles(alone.SampleBlocks(blocks, 1, stats), 0, 1) }, local);
@@ -856,7 +1014,8 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   double minimum[2] = { stats.SamplingSeconds, double(stats.Samples) };
   double maximum[5] = { stats.SamplingSeconds, stats.ExchangeSeconds, stats.CompositingSeconds,
     stats.GatherSeconds, double(stats.Samples) };
-  double sums[3] = { double(stats.Samples), double(stats.BytesSent), double(stats.GatherBytes) };
+  double sums[4] = { double(stats.Samples), double(stats.BytesSent), double(stats.GatherBytes),
+    double(stats.GradientEvaluations) };
   if (size > 1)
   {
     double reduced[5];
@@ -864,8 +1023,8 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     std::copy(reduced, reduced + 2, minimum);
     impl.Controller->AllReduce(maximum, reduced, 5, vtkCommunicator::MAX_OP);
     std::copy(reduced, reduced + 5, maximum);
-    impl.Controller->AllReduce(sums, reduced, 3, vtkCommunicator::SUM_OP);
-    std::copy(reduced, reduced + 3, sums);
+    impl.Controller->AllReduce(sums, reduced, 4, vtkCommunicator::SUM_OP);
+    std::copy(reduced, reduced + 4, sums);
   }
   impl.Last.SamplingSecondsMin = minimum[0];
   impl.Last.SamplingSecondsMax = maximum[0];
@@ -877,6 +1036,7 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   impl.Last.SamplesMax = maximum[4];
   impl.Last.BytesSent = sums[1];
   impl.Last.GatherBytes = sums[2];
+  impl.Last.GradientEvaluations = sums[3];
   // Per process, and per local block in the input's order.
   const double local[3] = { stats.SamplingSeconds, double(stats.Samples),
     stats.SamplingCPUSeconds };

@@ -115,7 +115,12 @@ public:
   /// Collective. Renders the frame: the camera is the root's (broadcast,
   /// so that every process casts the same rays whatever its own camera
   /// says). The image is filled on the root only (process 0);
-  /// `footprint` gets where the whole volume lands in it.
+  /// `footprint` gets where the whole volume lands in it. `shading` is
+  /// the root's too: with lighting or gradient opacity, each block reads
+  /// its gradients with ghost layers from its neighbours (exchanged when
+  /// some block changed, a copy of the local blocks kept meanwhile), and
+  /// the frame sends fragments whatever `mode` says, since a sample's
+  /// shade needs the gradients of the block that holds it.
   struct Camera
   {
     apv::Matrix4 WorldToNDC;   ///< composite projection
@@ -148,7 +153,7 @@ public:
     const apv::Compositor& compositor, Path path, apv::PackageMode mode, int tileSize,
     const apv::ParallelFor& parallel, apv::FrameImage& image,
     const apv::DistributedFrame::Progress& progress = {}, apv::Footprint* footprint = nullptr,
-    const GeometryDepth& geometry = {});
+    const GeometryDepth& geometry = {}, const apv::ShadingModel& shading = {});
 
   /// The range over processes of the last frame's sampling seconds (the
   /// paper's load-balance figure), and the sums of bytes; after Render, on
@@ -169,6 +174,8 @@ public:
     double GatherBytes = 0.0;
     /// Whether the opaque geometry of some process stopped the rays.
     bool IntermixedGeometry = false;
+    /// Gradients evaluated for the shading, over every process.
+    double GradientEvaluations = 0.0;
     /// Each process's sampling seconds and samples, by rank.
     std::vector<double> SamplingSecondsPerProcess;
     std::vector<double> SamplesPerProcess;
@@ -190,6 +197,11 @@ protected:
 private:
   vtkDistributedVolumeFrame(const vtkDistributedVolumeFrame&) = delete;
   void operator=(const vtkDistributedVolumeFrame&) = delete;
+
+  // Collective: gives every local block its ghost layers (LocalBlock::
+  // Ghosted) from the blocks that hold them, on any process; redone only
+  // when some block of some process changed.
+  void UpdateGhosts();
 
   // Collective: the stops of the rays over `area` at every process's
   // opaque geometry (none when no process has any).

@@ -12,6 +12,7 @@ add_library(apv_rendering_core STATIC
   RayCaster.cxx
   Shading.cxx
   DistributedFrame.cxx
+  GhostLayers.cxx
   ImageCompositing.cxx
   PatchEntropy.cxx
   PatchAssignment.cxx

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <ctime>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -178,6 +179,16 @@ void DistributedFrame::SetRayStops(RayStops stops)
   this->Stops = std::move(stops);
 }
 
+void DistributedFrame::SetShading(const ShadingModel* model)
+{
+  if (model && model->NeedsGradients() && this->Mode != PackageMode::Fragments)
+  {
+    throw std::invalid_argument("distributed frame: a shaded frame must send fragments (a "
+                                "sample's shade needs its block's gradients)");
+  }
+  this->Shading = model && model->NeedsGradients() ? model : nullptr;
+}
+
 double DistributedFrame::StoppedLength(int x, int y, double length) const
 {
   const PixelRect& r = this->Stops.Pixels;
@@ -242,7 +253,8 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
   const bool fragments = this->Mode == PackageMode::Fragments;
   const int width = this->Rays.GetWidth();
   std::vector<std::vector<std::uint8_t>> itemBytes(items.size());
-  std::vector<std::uint64_t> itemSamples(items.size(), 0), itemPackages(items.size(), 0);
+  std::vector<std::uint64_t> itemSamples(items.size(), 0), itemPackages(items.size(), 0),
+    itemGradients(items.size(), 0);
   std::vector<double> itemSeconds(items.size(), 0.0), itemCPUSeconds(items.size(), 0.0);
   this->Parallel(items.size(),
     [&](std::size_t firstItem, std::size_t lastItem)
@@ -256,6 +268,14 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
         const VolumeBlock<T>& block = blocks[item.Block];
         const VolumeScene<T> scene{ block.Points, block.Patches, this->Composite, this->Settings };
         RayCaster<T> caster(scene);
+        // The block's gradients, read where its ghost layers are (the
+        // shader's index space is that view's: the ray moves by the offset).
+        std::unique_ptr<GradientShader<T>> shader;
+        if (this->Shading)
+        {
+          shader = std::make_unique<GradientShader<T>>(
+            block.GradientPoints.values ? block.GradientPoints : block.Points, *this->Shading);
+        }
         std::vector<std::uint8_t>& bytes = itemBytes[i];
         std::uint64_t samples = 0, packages = 0;
         for (int y = item.Pixels.Y0; y < item.Pixels.Y1; ++y)
@@ -274,6 +294,15 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
               ray.origin[a] -= block.Offset[a];
             }
             const std::uint32_t pixel = std::uint32_t(std::size_t(y) * std::size_t(width) + x);
+            if (shader)
+            {
+              IndexRay shaded = ray;
+              for (int a = 0; a < 3; ++a)
+              {
+                shaded.origin[a] += block.GradientPoints.values ? block.GradientOffset[a] : 0;
+              }
+              shader->BeginRay(shaded);
+            }
             if (fragments)
             {
               // Each run composited as it is sampled (streaming, as in one
@@ -293,7 +322,7 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
                   }
                   runSamples += std::uint32_t(count);
                   samples += count;
-                  this->Composite->CompositeStream(s, count, run);
+                  this->Composite->CompositeStream(s, count, run, shader.get());
                   if (!endOfRun && !run.Terminated)
                   {
                     return false;
@@ -342,6 +371,7 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
         }
         itemSamples[i] = samples;
         itemPackages[i] = packages;
+        itemGradients[i] = shader ? shader->GetEvaluations() : 0;
         itemSeconds[i] =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - itemStart).count();
         itemCPUSeconds[i] = ThreadCPUSeconds() - itemCPUStart;
@@ -355,6 +385,7 @@ std::vector<std::vector<std::uint8_t>> DistributedFrame::SampleBlocks(
     to.insert(to.end(), itemBytes[i].begin(), itemBytes[i].end());
     stats.Samples += itemSamples[i];
     stats.Packages += itemPackages[i];
+    stats.GradientEvaluations += itemGradients[i];
   }
   stats.BlockSamplingSeconds.assign(blocks.size(), 0.0);
   stats.BlockSamplingCPUSeconds.assign(blocks.size(), 0.0);

@@ -57,6 +57,14 @@ struct VolumeBlock
   /// Its patches (over Points.cells), with statistics and visibility;
   /// SetSharedUpperFaces marks the faces it shares with a neighbour.
   const PatchGrid* Patches;
+  /// Shaded frames: where the gradients read, the block's points with a
+  /// ghost layer beyond each face where the volume goes on (the
+  /// neighbours' next layer of points), so that the central differences
+  /// at the block's faces are those of the whole volume. Point (0, 0, 0)
+  /// of Points is point GradientOffset of this view. Null values: the
+  /// gradients read Points, one-sided at all its faces.
+  PatchView<T> GradientPoints{ nullptr, { 0, 0, 0 }, { 0, 0, 0 } };
+  std::array<int, 3> GradientOffset{ 0, 0, 0 };
 };
 
 enum class PackageMode
@@ -74,6 +82,8 @@ struct FrameStatistics
   double GatherSeconds = 0.0;
   /// Samples placed in this process's blocks.
   std::uint64_t Samples = 0;
+  /// Gradients evaluated for the shading (0 unshaded).
+  std::uint64_t GradientEvaluations = 0;
   /// Packages sent, and their bytes, to every process (this one included).
   std::uint64_t Packages = 0;
   std::uint64_t BytesSent = 0;
@@ -163,6 +173,15 @@ public:
   /// per pixel of Pixels.
   void SetRayStops(RayStops stops);
 
+  /// Lighting and gradient opacity (null, the default, or a model that
+  /// needs no gradient: unshaded, no gradient computed). The model must
+  /// outlive the frame. A sample's shade needs its block's gradients, which
+  /// only the process that samples it holds, so a shaded frame composites
+  /// where it samples: it must send fragments (std::invalid_argument
+  /// otherwise). The blocks' GradientPoints give the gradients at their
+  /// faces.
+  void SetShading(const ShadingModel* model);
+
   /// Told the fraction of the frame done on this rank, in [0, 1], by Render
   /// after each phase, on the calling thread.
   using Progress = std::function<void(double)>;
@@ -201,6 +220,7 @@ private:
   CameraRays Rays;
   TileGrid Tiles;
   RayStops Stops;
+  const ShadingModel* Shading = nullptr;
   RaySettings Settings;
   const Compositor* Composite;
   PackageMode Mode;

@@ -64,6 +64,16 @@ add_test(NAME MPI.OpaqueGeometry.np3.fragments
   COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --geometry -2 --package fragments)
 add_test(NAME MPI.OpaqueGeometry.np2.pieces
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --input pieces --geometry 0)
+# Lighting and gradient opacity: each block's gradients read a ghost layer
+# of its neighbours' points, exchanged between the processes, so the image
+# equals the same blocks shaded on one process, and the whole volume shaded
+# by one process (whose central differences run through the faces).
+add_test(NAME MPI.Shading.np2.light
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --shade light --frames 2)
+add_test(NAME MPI.Shading.np3.gradientOpacity
+  COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --shade gradient-opacity)
+add_test(NAME MPI.Shading.np2.pieces
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --input pieces --shade light)
 # Bad input on one process is an error on every process, and no hang.
 foreach(bad spacing overlap huge grid)
   add_test(NAME MPI.BadInput.${bad}

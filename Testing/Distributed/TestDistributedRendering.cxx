@@ -6,7 +6,7 @@
 //   apvDistributedTest [--package samples|fragments] [--sampling adaptive|uniform]
 //     [--input blocks|pieces] [--blocks N] [--drop B] [--frames N] [--transparent]
 //     [--bad spacing|overlap|huge|grid|images|none] [--compositing auto|packages|images]
-//     [--view B] [--geometry R]
+//     [--view B] [--geometry R] [--shade none|light|gradient-opacity]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
@@ -64,6 +64,9 @@ struct Options
   // The process that draws an opaque sphere inside the volume (-1: none,
   // -2: every process): its surface stops the rays of every process.
   int Geometry = -1;
+  // Lighting, or a gradient opacity: gradients at the block faces read the
+  // neighbours' ghost layers.
+  std::string Shade = "none";
 };
 
 // The whole volume: 49 x 41 x 37 points of a smooth field with structure
@@ -192,6 +195,21 @@ struct Render
     property->SetScalarOpacity(opacity);
     property->SetScalarOpacityUnitDistance(2.0);
     property->SetInterpolationTypeToLinear();
+    if (o.Shade == "light")
+    {
+      property->ShadeOn();
+      property->SetAmbient(0.2);
+      property->SetDiffuse(0.7);
+      property->SetSpecular(0.4);
+      property->SetSpecularPower(20.0);
+    }
+    else if (o.Shade == "gradient-opacity")
+    {
+      vtkNew<vtkPiecewiseFunction> gradientOpacity;
+      gradientOpacity->AddPoint(0.0, 0.0);
+      gradientOpacity->AddPoint(0.02 * (hi - lo), 1.0);
+      property->SetGradientOpacity(gradientOpacity);
+    }
     this->Volume->SetMapper(this->Mapper);
     this->Volume->SetProperty(property);
     this->Renderer->AddVolume(this->Volume);
@@ -365,6 +383,8 @@ int main(int argc, char* argv[])
       o.View = std::atoi(value.c_str());
     else if (key == "--geometry")
       o.Geometry = std::atoi(value.c_str());
+    else if (key == "--shade")
+      o.Shade = value;
     else
     {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
@@ -536,6 +556,17 @@ int main(int argc, char* argv[])
     check(progress.empty(),
       "progress goes from 0 to 1 through the phases" +
         (progress.empty() ? std::string() : ": " + progress));
+    if (o.Shade != "none")
+    {
+      check(distributed.Mapper->GetLastNumberOfGradientEvaluations() > 0,
+        "the frame evaluated gradients (" +
+          std::to_string(distributed.Mapper->GetLastNumberOfGradientEvaluations()) + ")");
+    }
+    else
+    {
+      check(distributed.Mapper->GetLastNumberOfGradientEvaluations() == 0,
+        "an unshaded frame evaluates no gradient");
+    }
     if (o.Geometry != -1)
     {
       // Every process's rays stopped at the sphere, wherever it is drawn.
@@ -613,6 +644,18 @@ int main(int argc, char* argv[])
           continue;
         }
         check(MaxAlpha(reference) > 0.3, "the scene shows something");
+        if (o.Shade != "none")
+        {
+          // The effect is there: the same frame unshaded differs.
+          Options flat = o;
+          flat.Shade = "none";
+          Render unshaded(flat, nullptr, lo, hi);
+          unshaded.Mapper->SetInputConnection(serial.Mapper->GetInputConnection(0, 0));
+          const double change = MaxDifference(unshaded.Frame(f), reference);
+          check(change > 0.05,
+            "frame " + std::to_string(f) + ": " + o.Shade + " changes the image (largest change " +
+              std::to_string(change) + ")");
+        }
         if (o.Geometry != -1)
         {
           const double hidden = MaxDifference(withoutGeometry.Frame(f), reference);
@@ -649,10 +692,16 @@ int main(int argc, char* argv[])
         // termination opacity up to its own termination (a process cannot
         // know what lies in front): at most the light termination leaves
         // behind, 1 - 0.999, more.
+        // Shaded, a face sample adds a node to the shade's linear
+        // interpolation along a segment, which the whole volume's ray does
+        // not have: measured with the ghost layers, rms 2.6e-5 to 2.2e-4,
+        // max 0.0006 to 0.012; without them (one-sided gradients at the
+        // faces) rms 7.4e-4 to 3.1e-3, max 0.019 to 0.078.
+        const bool shaded = o.Shade != "none";
         const double rms = Rms(reference, frames[f]);
-        check(MaxDifference(reference, frames[f]) <= 1.1e-3,
+        check(MaxDifference(reference, frames[f]) <= (shaded ? 0.025 : 1.1e-3),
           "frame " + std::to_string(f) + " is within the termination residual of the whole volume");
-        check(rms <= 2e-4,
+        check(rms <= (shaded ? 4e-4 : 2e-4),
           "frame " + std::to_string(f) + " is close to the whole volume rendered alone: rms " +
             std::to_string(rms) + ", max " + std::to_string(MaxDifference(reference, frames[f])));
       }

@@ -12,6 +12,7 @@ add_executable(apvCoreTests
   TestHardCaseRays.cxx
   TestShading.cxx
   TestDistributedFrame.cxx
+  TestGhostLayers.cxx
   TestPatchEntropy.cxx
   TestPatchAssignment.cxx
 )

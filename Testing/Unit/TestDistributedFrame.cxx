@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <stdexcept>
@@ -285,16 +286,71 @@ struct Scene
   }
 };
 
-// Runs the frame on `ranks` simulated processes, blocks dealt round robin.
+// A block's points with one more layer beyond each face where the volume
+// goes on, as the adapter's ghost exchange leaves them (the block's point
+// (0, 0, 0) at Low of Points).
+struct GhostedBlock
+{
+  Volume Points;
+  std::array<int, 3> Low;
+};
+
+GhostedBlock Ghost(const Volume& whole, const Block& b)
+{
+  GhostedBlock g;
+  std::array<int, 3> first, last;
+  for (int a = 0; a < 3; ++a)
+  {
+    g.Low[a] = b.Offset[a] > 0 ? 1 : 0;
+    first[a] = b.Offset[a] - g.Low[a];
+    last[a] = std::min(b.Offset[a] + b.Points.Points[a], whole.Points[a] - 1);
+    g.Points.Points[a] = last[a] - first[a] + 1;
+  }
+  for (int k = first[2]; k <= last[2]; ++k)
+  {
+    for (int j = first[1]; j <= last[1]; ++j)
+    {
+      for (int i = first[0]; i <= last[0]; ++i)
+      {
+        g.Points.Values.push_back(
+          whole.Values[(std::size_t(k) * whole.Points[1] + j) * whole.Points[0] + i]);
+      }
+    }
+  }
+  return g;
+}
+
+// Light from above and to the side, specular highlights included: shades
+// that change with every component of the gradient.
+apv::ShadingModel Lit()
+{
+  apv::ShadingModel model;
+  model.Shade = true;
+  model.Ambient = 0.2;
+  model.Diffuse = 0.7;
+  model.Specular = 0.4;
+  model.SpecularPower = 20.0;
+  apv::DirectionalLight light;
+  const double n = std::sqrt(0.3 * 0.3 + 0.5 * 0.5 + 0.8 * 0.8);
+  light.ToLight = { 0.3 / n, 0.5 / n, 0.8 / n };
+  model.Lights = { light };
+  return model;
+}
+
+// Runs the frame on `ranks` simulated processes, blocks dealt round robin;
+// shaded by `shading` when given, the gradients read from `ghosts` (one per
+// block) when given.
 apv::FrameImage RenderOn(int ranks, const std::vector<Block>& blocks, const apv::CameraRays& rays,
   const Scene& setup, apv::PackageMode mode, apv::FrameStatistics* total = nullptr,
-  const apv::DistributedFrame::RayStops& stops = {})
+  const apv::DistributedFrame::RayStops& stops = {}, const apv::ShadingModel* shading = nullptr,
+  const std::vector<GhostedBlock>* ghosts = nullptr)
 {
   const apv::Footprint whole = rays.Cover({ 0.0, 0.0, 0.0 },
     { double(setup.Whole.Cells()[0]), double(setup.Whole.Cells()[1]),
       double(setup.Whole.Cells()[2]) });
   apv::DistributedFrame frame(rays, whole.Pixels, 8, setup.Settings, *setup.Composite, mode);
   frame.SetRayStops(stops);
+  frame.SetShading(shading);
   std::vector<std::vector<std::vector<std::uint8_t>>> sent(ranks);
   apv::FrameStatistics stats;
   for (int r = 0; r < ranks; ++r)
@@ -303,6 +359,11 @@ apv::FrameImage RenderOn(int ranks, const std::vector<Block>& blocks, const apv:
     for (std::size_t b = r; b < blocks.size(); b += ranks)
     {
       mine.push_back({ blocks[b].Points.View(), blocks[b].Offset, blocks[b].Patches.get() });
+      if (ghosts)
+      {
+        mine.back().GradientPoints = (*ghosts)[b].Points.View();
+        mine.back().GradientOffset = (*ghosts)[b].Low;
+      }
     }
     sent[r] = frame.SampleBlocks(mine, ranks, stats);
     EXPECT_EQ(sent[r].size(), std::size_t(ranks));
@@ -328,14 +389,14 @@ apv::FrameImage RenderOn(int ranks, const std::vector<Block>& blocks, const apv:
 
 // The single-process render of the whole volume, one ray at a time.
 apv::FrameImage RenderWhole(const apv::CameraRays& rays, const Scene& setup, int patchSize = 8,
-  const std::function<double(int, int)>& stop = {})
+  const std::function<double(int, int)>& stop = {}, const apv::ShadingModel* shading = nullptr)
 {
   apv::PatchGrid patches(setup.Whole.Cells(), patchSize);
   patches.ComputeStatistics(setup.Whole.View());
   patches.ComputeVisibility(
     [&setup](double lo, double hi) { return setup.TF.RangeHasOpacity(lo, hi); });
   const apv::VolumeScene<float> scene{ setup.Whole.View(), &patches, setup.Composite.get(),
-    setup.Settings };
+    setup.Settings, shading };
   apv::RayCaster<float> caster(scene);
   apv::FrameImage image;
   image.Reset(rays.GetWidth(), rays.GetHeight());
@@ -477,6 +538,53 @@ TEST(DistributedFrame, ARayInsideASharedFaceIsSampledOnce)
         }
       }
     }
+  }
+}
+
+// Shaded, a block reads its gradients with the ghost layers beyond its
+// faces: its central differences there are the whole volume's. Seen
+// straight down z through blocks cut only in x and y (no ray crosses a
+// face), the lit image is the whole volume's to rounding; without the
+// ghost layers (one-sided differences at the faces) it is not.
+TEST(DistributedFrame, ShadedBlocksReadTheirGradientsAcrossFaces)
+{
+  for (apv::SamplingMethod method : { apv::SamplingMethod::Uniform, apv::SamplingMethod::Adaptive })
+  {
+    const Scene setup(method, apv::defaults::TerminationOpacity);
+    const std::vector<Block> blocks = Cut(setup.Whole,
+      { std::vector<int>{ 0, 8, 20, 32 }, std::vector<int>{ 0, 12, 28 },
+        std::vector<int>{ 0, 24 } },
+      4, setup.TF);
+    std::vector<GhostedBlock> ghosts;
+    for (const Block& b : blocks)
+    {
+      ghosts.push_back(Ghost(setup.Whole, b));
+    }
+    const apv::CameraRays rays = DownTheZAxis({ 32, 28, 24 });
+    const apv::ShadingModel lit = Lit();
+    const apv::FrameImage unshaded = RenderWhole(rays, setup, 4);
+    const apv::FrameImage whole = RenderWhole(rays, setup, 4, {}, &lit);
+    ASSERT_GT(MaxDifference(whole, unshaded), 0.05) << "the light must show";
+    for (int ranks : { 1, 2, 5 })
+    {
+      apv::FrameStatistics stats;
+      const apv::FrameImage ghosted = RenderOn(
+        ranks, blocks, rays, setup, apv::PackageMode::Fragments, &stats, {}, &lit, &ghosts);
+      const double withGhosts = MaxDifference(whole, ghosted);
+      EXPECT_LE(withGhosts, 1e-6) << ranks << " processes";
+      EXPECT_GT(stats.GradientEvaluations, 0u);
+      const apv::FrameImage oneSided =
+        RenderOn(ranks, blocks, rays, setup, apv::PackageMode::Fragments, nullptr, {}, &lit);
+      const double withoutGhosts = MaxDifference(whole, oneSided);
+      std::printf("%d processes: max difference %.3g with ghost layers, %.3g without\n", ranks,
+        withGhosts, withoutGhosts);
+      EXPECT_GT(withoutGhosts, 0.05) << ranks << " processes";
+    }
+    // A shade needs the block's gradients: only fragments carry it.
+    apv::DistributedFrame samples(
+      rays, { 0, 0, 16, 14 }, 8, setup.Settings, *setup.Composite, apv::PackageMode::Samples);
+    EXPECT_THROW(samples.SetShading(&lit), std::invalid_argument);
+    EXPECT_NO_THROW(samples.SetShading(nullptr));
   }
 }
 
