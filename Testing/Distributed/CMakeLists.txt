@@ -74,6 +74,10 @@ add_test(NAME MPI.Shading.np3.gradientOpacity
   COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --shade gradient-opacity)
 add_test(NAME MPI.Shading.np2.pieces
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --input pieces --shade light)
+# A block that changes on its process alone: the ghost layers its
+# neighbours on the other processes took from it are exchanged again.
+add_test(NAME MPI.Shading.np3.blockChanges
+  COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --shade light --frames 2 --change 4)
 # Bad input on one process is an error on every process, and no hang.
 foreach(bad spacing overlap huge grid)
   add_test(NAME MPI.BadInput.${bad}

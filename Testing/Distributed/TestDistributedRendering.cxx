@@ -6,7 +6,7 @@
 //   apvDistributedTest [--package samples|fragments] [--sampling adaptive|uniform]
 //     [--input blocks|pieces] [--blocks N] [--drop B] [--frames N] [--transparent]
 //     [--bad spacing|overlap|huge|grid|images|none] [--compositing auto|packages|images]
-//     [--view B] [--geometry R] [--shade none|light|gradient-opacity]
+//     [--view B] [--geometry R] [--shade none|light|gradient-opacity] [--change B]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
@@ -67,17 +67,27 @@ struct Options
   // Lighting, or a gradient opacity: gradients at the block faces read the
   // neighbours' ghost layers.
   std::string Shade = "none";
+  // The block whose inner points change after the first frame (-1: none),
+  // on its process only: the others' ghost layers from it must follow.
+  int Change = -1;
 };
 
 // The whole volume: 49 x 41 x 37 points of a smooth field with structure
 // at several scales, spacing (0.9, 1.1, 1), origin (-3, 2, 5).
 constexpr int Points[3] = { 49, 41, 37 };
 
+// The points strictly inside this extent take a ripple (--change); its
+// faces keep their values, which the neighbours share.
+std::array<int, 6> Rippled = { 0, -1, 0, -1, 0, -1 };
+
 float Field(int i, int j, int k)
 {
+  const bool rippled = i > Rippled[0] && i < Rippled[1] && j > Rippled[2] && j < Rippled[3] &&
+    k > Rippled[4] && k < Rippled[5];
   return static_cast<float>(0.5 +
     0.25 * std::sin(0.27 * i + 0.11 * j) * std::cos(0.17 * k - 0.13 * i) +
-    0.2 * std::sin(0.05 * (i + 2 * j + 3 * k)));
+    0.2 * std::sin(0.05 * (i + 2 * j + 3 * k)) +
+    (rippled ? 0.15 * std::sin(0.9 * i + 0.7 * j + 0.5 * k) : 0.0));
 }
 
 vtkSmartPointer<vtkImageData> Block(const int extent[6], const double spacing[3])
@@ -385,6 +395,8 @@ int main(int argc, char* argv[])
       o.Geometry = std::atoi(value.c_str());
     else if (key == "--shade")
       o.Shade = value;
+    else if (key == "--change")
+      o.Change = std::atoi(value.c_str());
     else
     {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
@@ -524,6 +536,26 @@ int main(int argc, char* argv[])
   std::vector<std::vector<float>> frames;
   for (int f = 0; f < o.Frames; ++f)
   {
+    if (f == 1 && o.Change >= 0 && o.Change < int(extents.size()))
+    {
+      // The block's process changes its inner points in place; the
+      // references below are built from the changed field, and only the
+      // frames after the change are compared with them.
+      Rippled = extents[std::size_t(o.Change)];
+      if (o.Change % ranks == rank)
+      {
+        vtkImageData* block =
+          vtkImageData::SafeDownCast(mine->GetPartition(unsigned(o.Change / ranks)));
+        vtkDataArray* values = block->GetPointData()->GetScalars();
+        const int* e = block->GetExtent();
+        vtkIdType n = 0;
+        for (int k = e[4]; k <= e[5]; ++k)
+          for (int j = e[2]; j <= e[3]; ++j)
+            for (int i = e[0]; i <= e[1]; ++i)
+              values->SetTuple1(n++, Field(i, j, k));
+        values->Modified();
+      }
+    }
     frames.push_back(distributed.Frame(f));
   }
 
@@ -635,7 +667,7 @@ int main(int argc, char* argv[])
       {
         alone.Mapper->SetInputDataObject(all);
       }
-      for (int f = 0; f < o.Frames; ++f)
+      for (int f = o.Change >= 0 ? 1 : 0; f < o.Frames; ++f)
       {
         const std::vector<float> reference = serial.Frame(f);
         if (o.Transparent)
