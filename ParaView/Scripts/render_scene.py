@@ -46,6 +46,9 @@ def main():
     print("processes: %d" % apv_paraview.process_count())
     print("frame-seconds: %.4f" % seconds)
     print("samples: %d" % mapper.GetLastNumberOfSamples())
+    # Lit or with a gradient opacity, on one process or distributed.
+    print("gradients: %s" % ("evaluated" if mapper.GetLastNumberOfGradientEvaluations() > 0
+                             else "none"))
     print("png: %s.png" % args.output)
     print("exr: %s.exr" % args.output)
 

@@ -66,6 +66,29 @@ foreach(np 1 2)
     FIXTURES_REQUIRED apv_pv_reference ENVIRONMENT "${plugin_environment}")
 endforeach()
 
+# Lit (the engine's shaded variant): on 2 processes each block reads its
+# gradients across the faces from its neighbours' ghost layers, and the
+# image is the one-process pvbatch render's (not the command line's:
+# ParaView lights with its light kit, the scene files with a headlight).
+# At most 6/255 in a channel: a face sample adds a node to the shade's
+# interpolation (MPI.Shading: up to 0.012); measured RMSE 0.07/255, max 4.
+set(engine_shaded "${PROJECT_SOURCE_DIR}/Testing/Scenes/engine_shaded.json")
+add_test(NAME ParaView.RenderScene.shaded.np1
+  COMMAND ${compare} --image "${out}/engine-shaded-np1.png" --expect "processes: 1"
+    --expect "gradients: evaluated" --timeout 240 --
+    "${APV_PVBATCH}" "${scripts}/render_scene.py" "${engine_shaded}"
+      --output "${out}/engine-shaded-np1")
+set_tests_properties(ParaView.RenderScene.shaded.np1 PROPERTIES LABELS paraview TIMEOUT 300
+  FIXTURES_SETUP apv_pv_shaded_reference ENVIRONMENT "${plugin_environment}")
+add_test(NAME ParaView.RenderScene.shaded.np2
+  COMMAND ${compare} --max-difference 6 --image "${out}/engine-shaded-np2.png"
+    --reference "${out}/engine-shaded-np1.png" --expect "processes: 2"
+    --expect "gradients: evaluated" --timeout 240 --
+    ${mpirun} -np 2 "${APV_PVBATCH}" "${scripts}/render_scene.py" "${engine_shaded}"
+      --output "${out}/engine-shaded-np2")
+set_tests_properties(ParaView.RenderScene.shaded.np2 PROPERTIES LABELS "paraview;mpi" TIMEOUT 300
+  FIXTURES_REQUIRED apv_pv_shaded_reference ENVIRONMENT "${plugin_environment}")
+
 # Partition, write the patches, read them back (each process its own) and
 # render: the same image as the whole volume's.
 add_test(NAME ParaView.PartitionAndRender.np2
