@@ -868,6 +868,16 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     this->UpdateGhosts();
     mode = apv::PackageMode::Fragments;
   }
+  else
+  {
+    // An unshaded frame needs no gradient: the ghosted copies (a block's
+    // size each) go, and a shaded frame exchanges them again (every process
+    // sees the same model, so all do).
+    for (Internals::LocalBlock& b : impl.Blocks)
+    {
+      b.Ghosted = {};
+    }
+  }
   apv::DistributedFrame frame(
     rays, footprint.Pixels, tileSize, settings, compositor, mode, parallel);
   frame.SetProgress(progress);
