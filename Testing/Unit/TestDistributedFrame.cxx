@@ -337,6 +337,15 @@ apv::ShadingModel Lit()
   return model;
 }
 
+// Blocks cut only in x and y (at x = 8, 20 and y = 12, multiples of their
+// patch size 4), whole along z: rays straight down z cross no face.
+std::vector<Block> Columns(const Scene& setup)
+{
+  return Cut(setup.Whole,
+    { std::vector<int>{ 0, 8, 20, 32 }, std::vector<int>{ 0, 12, 28 }, std::vector<int>{ 0, 24 } },
+    4, setup.TF);
+}
+
 // Runs the frame on `ranks` simulated processes, blocks dealt round robin;
 // shaded by `shading` when given, the gradients read from `ghosts` (one per
 // block) when given.
@@ -509,10 +518,7 @@ TEST(DistributedFrame, ARayInsideASharedFaceIsSampledOnce)
   for (apv::SamplingMethod method : { apv::SamplingMethod::Uniform, apv::SamplingMethod::Adaptive })
   {
     const Scene setup(method, apv::defaults::TerminationOpacity);
-    const std::vector<Block> blocks = Cut(setup.Whole,
-      { std::vector<int>{ 0, 8, 20, 32 }, std::vector<int>{ 0, 12, 28 },
-        std::vector<int>{ 0, 24 } },
-      4, setup.TF);
+    const std::vector<Block> blocks = Columns(setup);
     const apv::CameraRays rays = DownTheZAxis({ 32, 28, 24 });
     apv::IndexRay ray;
     double length;
@@ -551,10 +557,7 @@ TEST(DistributedFrame, ShadedBlocksReadTheirGradientsAcrossFaces)
   for (apv::SamplingMethod method : { apv::SamplingMethod::Uniform, apv::SamplingMethod::Adaptive })
   {
     const Scene setup(method, apv::defaults::TerminationOpacity);
-    const std::vector<Block> blocks = Cut(setup.Whole,
-      { std::vector<int>{ 0, 8, 20, 32 }, std::vector<int>{ 0, 12, 28 },
-        std::vector<int>{ 0, 24 } },
-      4, setup.TF);
+    const std::vector<Block> blocks = Columns(setup);
     std::vector<GhostedBlock> ghosts;
     for (const Block& b : blocks)
     {
