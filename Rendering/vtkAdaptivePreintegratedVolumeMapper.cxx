@@ -269,15 +269,12 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   // SetWholeVolumeBounds: the caller's whole volume, used by GetBounds.
   bool HasGivenBounds = false;
   double GivenBounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
-  // With several processes, the bounds they agreed on (GetBounds): of the
-  // input object at its modification time, under that controller. Every
-  // process reports the same volume, so that a renderer's culler keeps it
-  // on every process or on none: a process that skipped the collective
-  // frame would leave the others waiting.
+  // With several processes, the bounds they agreed on (GetBounds), under
+  // that controller. Every process reports the same volume, so that a
+  // renderer's culler keeps it on every process or on none: a process that
+  // skipped the collective frame would leave the others waiting.
   struct AgreedBounds
   {
-    vtkDataObject* Input = nullptr;
-    vtkMTimeType Time = 0;
     vtkMultiProcessController* Controller = nullptr;
     double Bounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
   } Agreed;
@@ -309,30 +306,19 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
     std::array<vtkMTimeType, 4> Times{};  ///< theirs, and the mapper's
     std::vector<float> GeometryDepth;
     apv::ShadingModel Shading; ///< lights included, which no MTime above covers
-    // The camera within 1e-7 of its largest entry: vtkWindowToImageFilter
-    // re-renders an unchanged view with an aspect ratio 3e-8 away from the
-    // window's. Casting again for it changed the cranium CT's 512^2 image
-    // by at most 1.8e-5 (RMS 1.3e-7, 11 of 26.8 M samples: rays at an
-    // adaptive cut's threshold); reusing keeps the window's own image.
-    static bool Close(const std::array<double, 16>& a, const std::array<double, 16>& b)
-    {
-      double largest = 0.0, difference = 0.0;
-      for (int k = 0; k < 16; ++k)
-      {
-        largest = std::max(largest, std::abs(a[k]));
-        difference = std::max(difference, std::abs(a[k] - b[k]));
-      }
-      return difference <= 1e-7 * largest;
-    }
     bool operator==(const FrameKey& o) const
     {
-      return this->Valid && o.Valid && Close(this->WorldToNDC, o.WorldToNDC) &&
+      return this->Valid && o.Valid &&
+        vtkDistributedVolumeFrame::Camera::SameProjection(this->WorldToNDC, o.WorldToNDC) &&
         this->VolumeMatrix == o.VolumeMatrix && this->Size == o.Size &&
         this->Objects == o.Objects && this->Times == o.Times &&
         this->GeometryDepth == o.GeometryDepth && this->Shading == o.Shading;
     }
   };
   FrameKey LastFrame;
+  // Whether the image is the last distributed frame's, which the next one
+  // may reuse (vtkDistributedVolumeFrame::Render decides, on every process).
+  bool DistributedImageKept = false;
 
   // A renderer does not render a volume it culls (out of view) or that is
   // hidden, and the image above would then still be an earlier frame's.
@@ -1120,7 +1106,12 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
     impl.Frame = vtkSmartPointer<vtkDistributedVolumeFrame>::New();
   }
   impl.Frame->SetController(impl.Controller);
-  // No image until the frame delivers one (on the root).
+  // No image until the frame delivers one (on the root), or reuses the
+  // last one, set aside meanwhile.
+  const bool kept = impl.DistributedImageKept;
+  const std::array<int, 2> keptSize = { impl.Width, impl.Height };
+  std::vector<float> keptRGBA = std::move(impl.RGBA), keptDepth = std::move(impl.Depth);
+  std::vector<std::uint32_t> keptSamples = std::move(impl.SampleCount);
   this->StartImage(0, 0);
   this->TimedFrame(ren, vol,
     [&]()
@@ -1132,6 +1123,14 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
             this->ArrayId, this->ArrayName, cellFlag);
         });
       impl.RanksOnThisNode = whole.RanksOnThisNode;
+      // Every process is here: the bounds a culler sees are agreed again,
+      // with whatever data changed on one process alone since.
+      if (impl.Controller && impl.Controller->GetNumberOfProcesses() > 1 && !impl.HasGivenBounds)
+      {
+        double local[6];
+        this->LocalBounds(input, local);
+        this->AgreeOnBounds(local);
+      }
       // Holes are legitimate for a volume of scattered blocks, but they are
       // also what a missing piece looks like: said once per input that has
       // them, on process 0.
@@ -1155,7 +1154,6 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
       vtkVolumeProperty* property = vol->GetProperty();
       this->LastIntermixedGeometry = false;
       this->LastImageReused = false;
-      impl.LastFrame.Valid = false; // the image is the distributed frame's
       this->UpdateTransferFunction(property, whole.Range);
       impl.Frame->UpdatePatches(this->PatchSize, impl.TransferFunction);
 
@@ -1173,6 +1171,17 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
         ? apv::Compositor(impl.Table, frame.Compositing)
         : apv::Compositor(impl.TransferFunction, frame.Compositing);
 
+      // What else the image depends on, as this process sees it (the
+      // transfer functions and options by modification time): a frame
+      // whose inputs are unchanged on every process reuses the last image,
+      // unless this process no longer has it.
+      const std::vector<std::uint64_t> reuse = { reinterpret_cast<std::uintptr_t>(property),
+        property->GetMTime(), this->GetMTime(), reinterpret_cast<std::uintptr_t>(input),
+        input->GetMTime() };
+      if (!kept)
+      {
+        impl.Frame->ForgetLastFrame();
+      }
       vtkDistributedVolumeFrame::Camera camera;
       int tileOrigin[2];
       ren->GetTiledSizeAndOrigin(&camera.Width, &camera.Height, tileOrigin, tileOrigin + 1);
@@ -1199,7 +1208,7 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
             &footprint,
             [&](const apv::PixelRect& pixels, std::vector<float>& depth)
             { return ReadGeometryDepth(this, ren, vol, tileOrigin, pixels, depth); },
-            ShadingOf(ren, property, indexToWorld->GetData()));
+            ShadingOf(ren, property, indexToWorld->GetData()), &reuse);
         });
       const vtkDistributedVolumeFrame::Summary& summary = impl.Frame->GetLastSummary();
       this->LastNumberOfSamples = static_cast<vtkIdType>(summary.Samples);
@@ -1210,6 +1219,18 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
       impl.DrawDepth = footprint.AllInFront && !summary.IntermixedGeometry
         ? std::min(1.0, std::max(1e-6, 0.5 * (footprint.NearestZ + 1.0)))
         : 1e-6;
+      impl.DistributedImageKept = true;
+      if (summary.ImageReused)
+      {
+        this->LastImageReused = true;
+        ++this->NumberOfReusedImages;
+        impl.Width = keptSize[0];
+        impl.Height = keptSize[1];
+        impl.RGBA = std::move(keptRGBA);
+        impl.Depth = std::move(keptDepth);
+        impl.SampleCount = std::move(keptSamples);
+        return;
+      }
       impl.Width = image.Width;
       impl.Height = image.Height;
       impl.RGBA = std::move(image.RGBA);
@@ -1290,39 +1311,60 @@ double* vtkAdaptivePreintegratedVolumeMapper::GetBounds()
   }
   // The processes' blocks differ (and one may hold none), so each
   // process's own bounds would let a culler drop the volume on some
-  // processes and not on others. They agree on the union, once per input
-  // object and modification time: the input changes on every process
-  // alike (a pipeline updates on all of them; a script sets each one's
-  // data), so every process makes this collective call at the same point.
-  const vtkMTimeType time = input ? input->GetMTime() : 0;
+  // processes and not on others. They agree on the union at points every
+  // process reaches together: the first call (before any frame), and every
+  // distributed frame (AgreeOnBounds). Calls in between communicate
+  // nothing, since a renderer asks a different number of times on each
+  // process (a camera reset on one of them), and data may change on one
+  // process alone: that process adds its new bounds until the next frame.
   Internals::AgreedBounds& agreed = impl.Agreed;
-  if (agreed.Input != input || agreed.Time != time || agreed.Controller != controller)
+  if (agreed.Controller != controller)
   {
-    // Minima and negated maxima in one reduction; a process without data
-    // contributes +inf.
-    const bool held = vtkMath::AreBoundsInitialized(bounds);
-    double mine[6], all[6];
+    this->AgreeOnBounds(bounds);
+  }
+  double local[6];
+  std::copy(bounds, bounds + 6, local);
+  std::copy(agreed.Bounds, agreed.Bounds + 6, bounds);
+  if (vtkMath::AreBoundsInitialized(local))
+  {
+    if (!vtkMath::AreBoundsInitialized(bounds))
+    {
+      std::copy(local, local + 6, bounds);
+    }
     for (int a = 0; a < 3; ++a)
     {
-      mine[a] = held ? bounds[2 * a] : std::numeric_limits<double>::infinity();
-      mine[3 + a] = held ? -bounds[2 * a + 1] : std::numeric_limits<double>::infinity();
+      bounds[2 * a] = std::min(bounds[2 * a], local[2 * a]);
+      bounds[2 * a + 1] = std::max(bounds[2 * a + 1], local[2 * a + 1]);
     }
-    controller->AllReduce(mine, all, 6, vtkCommunicator::MIN_OP);
-    vtkMath::UninitializeBounds(agreed.Bounds);
-    if (std::isfinite(all[0]))
-    {
-      for (int a = 0; a < 3; ++a)
-      {
-        agreed.Bounds[2 * a] = all[a];
-        agreed.Bounds[2 * a + 1] = -all[3 + a];
-      }
-    }
-    agreed.Input = input;
-    agreed.Time = time;
-    agreed.Controller = controller;
   }
-  std::copy(agreed.Bounds, agreed.Bounds + 6, bounds);
   return bounds;
+}
+
+//------------------------------------------------------------------------------
+void vtkAdaptivePreintegratedVolumeMapper::AgreeOnBounds(const double local[6])
+{
+  Internals::AgreedBounds& agreed = this->Impl->Agreed;
+  vtkMultiProcessController* controller = this->Impl->Controller;
+  // Minima and negated maxima in one reduction; a process without data
+  // contributes +inf.
+  const bool held = vtkMath::AreBoundsInitialized(local);
+  double mine[6], all[6];
+  for (int a = 0; a < 3; ++a)
+  {
+    mine[a] = held ? local[2 * a] : std::numeric_limits<double>::infinity();
+    mine[3 + a] = held ? -local[2 * a + 1] : std::numeric_limits<double>::infinity();
+  }
+  controller->AllReduce(mine, all, 6, vtkCommunicator::MIN_OP);
+  vtkMath::UninitializeBounds(agreed.Bounds);
+  if (std::isfinite(all[0]))
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      agreed.Bounds[2 * a] = all[a];
+      agreed.Bounds[2 * a + 1] = -all[3 + a];
+    }
+  }
+  agreed.Controller = controller;
 }
 
 //------------------------------------------------------------------------------
@@ -1404,6 +1446,7 @@ void vtkAdaptivePreintegratedVolumeMapper::StartImage(int width, int height)
   Internals& impl = *this->Impl;
   const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * std::max(height, 0);
   impl.LastFrame.Valid = false;
+  impl.DistributedImageKept = false;
   impl.Width = width;
   impl.Height = height;
   impl.RGBA.assign(4 * pixels, 0.0f);

@@ -455,6 +455,9 @@ private:
   /// This process's bounds of `input`: the union of its blocks, or an
   /// image piece's whole extent from the pipeline.
   void LocalBounds(vtkDataObject* input, double bounds[6]);
+  // Collective: the union of every process's `local` bounds becomes the
+  // bounds GetBounds reports.
+  void AgreeOnBounds(const double local[6]);
   /// After a frame of the renderer that did not render the volume (culled,
   /// hidden), the result is that frame's: empty, of its size.
   void ClearImageOfUndrawnFrame();

@@ -170,6 +170,36 @@ struct vtkDistributedVolumeFrame::Internals
   WholeVolume Whole{};
   vtkSmartPointer<vtkPremultipliedCompositer> Compositer;
   Summary Last;
+  // What the last frame was cast from (Render's `reuse`), and its figures.
+  struct FrameKey
+  {
+    bool Valid = false;
+    Camera View{};
+    apv::ShadingModel Model;
+    Path Route = Path::Packages;
+    apv::PackageMode Mode = apv::PackageMode::Samples;
+    int TileSize = 0;
+    apv::PixelRect StopPixels{};
+    std::vector<double> StopDistance;
+    std::vector<std::uint64_t> Caller;
+    /// Per local block: its image and scalars, and their modification times.
+    std::vector<std::array<std::uint64_t, 4>> Blocks;
+
+    bool operator==(const FrameKey& o) const
+    {
+      const apv::PixelRect& a = this->StopPixels;
+      const apv::PixelRect& b = o.StopPixels;
+      return this->Valid && o.Valid &&
+        Camera::SameProjection(this->View.WorldToNDC, o.View.WorldToNDC) &&
+        this->View.VolumeMatrix == o.View.VolumeMatrix && this->View.Width == o.View.Width &&
+        this->View.Height == o.View.Height && this->Model == o.Model && this->Route == o.Route &&
+        this->Mode == o.Mode && this->TileSize == o.TileSize && a.X0 == b.X0 && a.X1 == b.X1 &&
+        a.Y0 == b.Y0 && a.Y1 == b.Y1 && this->StopDistance == o.StopDistance &&
+        this->Caller == o.Caller && this->Blocks == o.Blocks;
+    }
+  };
+  FrameKey LastKey;
+  apv::FrameStatistics LastStats;
 
   int Rank() const { return this->Controller ? this->Controller->GetLocalProcessId() : 0; }
   int Size() const
@@ -816,11 +846,30 @@ apv::DistributedFrame::RayStops vtkDistributedVolumeFrame::StopsAtGeometry(
 }
 
 //------------------------------------------------------------------------------
+void vtkDistributedVolumeFrame::ForgetLastFrame()
+{
+  this->Impl->LastKey = Internals::FrameKey();
+}
+
+//------------------------------------------------------------------------------
+bool vtkDistributedVolumeFrame::Camera::SameProjection(const apv::Matrix4& a, const apv::Matrix4& b)
+{
+  double largest = 0.0, difference = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k)
+  {
+    largest = std::max(largest, std::abs(a[k]));
+    difference = std::max(difference, std::abs(a[k] - b[k]));
+  }
+  return difference <= 1e-7 * largest;
+}
+
+//------------------------------------------------------------------------------
 apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
   const apv::RaySettings& settings, const apv::Compositor& compositor, Path path,
   apv::PackageMode mode, int tileSize, const apv::ParallelFor& parallel, apv::FrameImage& image,
   const apv::DistributedFrame::Progress& progress, apv::Footprint* footprintOut,
-  const GeometryDepth& geometry, const apv::ShadingModel& shading)
+  const GeometryDepth& geometry, const apv::ShadingModel& shading,
+  const std::vector<std::uint64_t>* reuse)
 {
   Internals& impl = *this->Impl;
   const int size = impl.Size();
@@ -882,17 +931,73 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     rays, footprint.Pixels, tileSize, settings, compositor, mode, parallel);
   frame.SetProgress(progress);
   frame.SetShading(&model);
+  // A process's geometry depth is of its own view: it stops the root's
+  // rays only when that view is the root's.
   const bool ownSize = camera.Width == view.Width && camera.Height == view.Height;
+  const bool ownView = Camera::SameProjection(camera.WorldToNDC, view.WorldToNDC);
   if (geometry && !ownSize)
   {
     vtkWarningMacro("process " << impl.Rank() << " renders " << camera.Width << " x "
                                << camera.Height << " pixels, the root " << view.Width << " x "
                                << view.Height << ": its opaque geometry does not stop the rays");
   }
+  GeometryDepth stopping = ownSize ? geometry : GeometryDepth();
+  if (geometry && ownSize && !ownView)
+  {
+    // Said only by a process that has some geometry in its view.
+    stopping = [this, &geometry](const apv::PixelRect& pixels, std::vector<float>& depth)
+    {
+      if (geometry(pixels, depth))
+      {
+        vtkWarningMacro("process " << this->Impl->Rank()
+                                   << " has another camera than the root's, whose rays every "
+                                      "process casts: its opaque geometry does not stop them");
+      }
+      return false;
+    };
+  }
   apv::DistributedFrame::RayStops stops =
-    this->StopsAtGeometry(rays, frame.GetTiles().GetArea(), ownSize ? geometry : GeometryDepth());
-  impl.Last.IntermixedGeometry = !stops.Distance.empty();
+    this->StopsAtGeometry(rays, frame.GetTiles().GetArea(), stopping);
   frame.SetRayStops(stops);
+
+  // The same rays through the same blocks, stopped at the same geometry
+  // and composited alike, make the same image, which the caller kept. Every
+  // input of the image is local to some process (its blocks, and what the
+  // caller's `reuse` says: the transfer functions, the mapper's options),
+  // so the frame is cast again as soon as one process saw a change.
+  Internals::FrameKey key;
+  key.View = view;
+  key.Model = model;
+  key.Route = path;
+  key.Mode = mode;
+  key.TileSize = tileSize;
+  key.StopPixels = stops.Pixels;
+  key.StopDistance = stops.Distance;
+  if (reuse)
+  {
+    key.Caller = *reuse;
+  }
+  for (const Internals::LocalBlock& b : impl.Blocks)
+  {
+    key.Blocks.push_back({ reinterpret_cast<std::uintptr_t>(b.Image), b.Image->GetMTime(),
+      reinterpret_cast<std::uintptr_t>(b.Scalars), b.Scalars->GetMTime() });
+  }
+  key.Valid = reuse != nullptr;
+  int unchanged = key == impl.LastKey ? 1 : 0;
+  int everywhere = unchanged;
+  if (size > 1 && !impl.Controller->AllReduce(&unchanged, &everywhere, 1, vtkCommunicator::MIN_OP))
+  {
+    throw std::runtime_error("distributed render: reducing the reuse flags failed");
+  }
+  if (everywhere)
+  {
+    impl.Last.ImageReused = true;
+    return impl.LastStats;
+  }
+  // Until this frame succeeds, no frame reuses anything.
+  impl.LastKey = Internals::FrameKey();
+  impl.Last.ImageReused = false;
+  impl.Last.IntermixedGeometry = !stops.Distance.empty();
 
   apv::MPIFrameCommunicator comm(impl.Controller && size > 1 ? impl.Controller.Get() : nullptr);
   apv::FrameStatistics stats;
@@ -1077,6 +1182,8 @@ apv::FrameStatistics vtkDistributedVolumeFrame::Render(const Camera& camera,
     impl.Last.BlockSamplingSeconds[impl.Blocks[b].InputIndex] = stats.BlockSamplingSeconds[b];
     impl.Last.BlockSamples[impl.Blocks[b].InputIndex] = double(stats.BlockSamples[b]);
   }
+  impl.LastStats = stats;
+  impl.LastKey = std::move(key);
   return stats;
 }
 

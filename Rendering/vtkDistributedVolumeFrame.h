@@ -30,6 +30,7 @@
 #include "DistributedFrame.h" // For apv::FrameStatistics
 
 #include <array>      // For std::array
+#include <cstdint>    // For std::uint64_t
 #include <functional> // For std::function
 #include <memory>     // For std::unique_ptr
 #include <vector>     // For std::vector
@@ -127,6 +128,14 @@ public:
     apv::Matrix4 VolumeMatrix; ///< the vtkVolume's, data to world
     int Width;
     int Height;
+
+    /// Two projections that cast the same rays: equal within 1e-7 of the
+    /// largest entry. vtkWindowToImageFilter re-renders an unchanged view
+    /// with an aspect ratio 3e-8 away from the window's; casting again for
+    /// it changed the cranium CT's 512^2 image by at most 1.8e-5 (RMS
+    /// 1.3e-7, 11 of 26.8 M samples: rays at an adaptive cut's threshold),
+    /// so an image reused for it keeps the window's own.
+    static bool SameProjection(const apv::Matrix4& a, const apv::Matrix4& b);
   };
   /// How the processes' results meet: packages to tile owners (any
   /// assignment), or one image per process through
@@ -149,11 +158,27 @@ public:
   /// the nearest over all of them stops the rays on every process. One
   /// reduction of a flag per frame learns whether any process has some;
   /// only then are the depths reduced.
+  ///
+  /// With `reuse`, the caller keeps the last image (ForgetLastFrame when
+  /// it no longer does) and says what else the image depends on as it sees
+  /// it (its objects and their modification times). A frame is then not cast
+  /// again when, on every process, the root's camera, shading and the
+  /// geometry's stops, the path, the local blocks and `reuse` equal the
+  /// last frame's: one reduction of a flag decides it, on every process
+  /// alike (made whether or not `reuse` is given, so that the processes
+  /// never disagree on the collective calls), `image` is left empty, and
+  /// GetLastSummary() is the last frame's with ImageReused set.
   apv::FrameStatistics Render(const Camera& camera, const apv::RaySettings& settings,
     const apv::Compositor& compositor, Path path, apv::PackageMode mode, int tileSize,
     const apv::ParallelFor& parallel, apv::FrameImage& image,
     const apv::DistributedFrame::Progress& progress = {}, apv::Footprint* footprint = nullptr,
-    const GeometryDepth& geometry = {}, const apv::ShadingModel& shading = {});
+    const GeometryDepth& geometry = {}, const apv::ShadingModel& shading = {},
+    const std::vector<std::uint64_t>* reuse = nullptr);
+
+  /// Local. The next Render casts its frame whatever it is given: the
+  /// caller no longer has the last image (on any process: the frame then
+  /// casts on every process).
+  void ForgetLastFrame();
 
   /// The range over processes of the last frame's sampling seconds (the
   /// paper's load-balance figure), and the sums of bytes; after Render, on
@@ -176,6 +201,9 @@ public:
     bool IntermixedGeometry = false;
     /// Gradients evaluated for the shading, over every process.
     double GradientEvaluations = 0.0;
+    /// Whether the last Render reused the image of the frame before (the
+    /// figures are then that frame's).
+    bool ImageReused = false;
     /// Each process's sampling seconds and samples, by rank.
     std::vector<double> SamplingSecondsPerProcess;
     std::vector<double> SamplesPerProcess;

@@ -78,6 +78,20 @@ add_test(NAME MPI.Shading.np2.pieces
 # neighbours on the other processes took from it are exchanged again.
 add_test(NAME MPI.Shading.np3.blockChanges
   COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --shade light --frames 2 --change 4)
+# Unchanged on every process, a re-render reuses the last image; a change
+# on any one process (its data, the root's camera, the geometry, the
+# transfer function) casts the frame again. Through packages, shaded, and
+# through whole images. The pieces' source re-executes on one process
+# alone, which hung there in the bounds' agreement when it was keyed on
+# the local input's modification time.
+add_test(NAME MPI.ImageReuse.np2
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --reuse 1)
+add_test(NAME MPI.ImageReuse.np3.shaded
+  COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --shade light --reuse 1)
+add_test(NAME MPI.ImageReuse.np2.pieces
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --input pieces --reuse 1)
+add_test(NAME MPI.ImageReuse.np2.geometry
+  COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --geometry 1 --reuse 1)
 # Bad input on one process is an error on every process, and no hang.
 foreach(bad spacing overlap huge grid)
   add_test(NAME MPI.BadInput.${bad}

@@ -7,6 +7,7 @@
 //     [--input blocks|pieces] [--blocks N] [--drop B] [--frames N] [--transparent]
 //     [--bad spacing|overlap|huge|grid|images|none] [--compositing auto|packages|images]
 //     [--view B] [--geometry R] [--shade none|light|gradient-opacity] [--change B]
+//     [--reuse 1]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
@@ -70,6 +71,9 @@ struct Options
   // The block whose inner points change after the first frame (-1: none),
   // on its process only: the others' ghost layers from it must follow.
   int Change = -1;
+  // Re-render after the frames: unchanged on every process, the image is
+  // reused; a change on any one process casts it again.
+  bool Reuse = false;
 };
 
 // The whole volume: 49 x 41 x 37 points of a smooth field with structure
@@ -301,10 +305,11 @@ struct Render
     source->SetPhiResolution(48);
     vtkNew<vtkPolyDataMapper> mapper;
     mapper->SetInputConnection(source->GetOutputPort());
-    vtkNew<vtkActor> actor;
-    actor->SetMapper(mapper);
-    this->Renderer->AddActor(actor);
+    this->Sphere = vtkSmartPointer<vtkActor>::New();
+    this->Sphere->SetMapper(mapper);
+    this->Renderer->AddActor(this->Sphere);
   }
+  vtkSmartPointer<vtkActor> Sphere;
 
   std::vector<float> Frame(int frame)
   {
@@ -397,6 +402,8 @@ int main(int argc, char* argv[])
       o.Shade = value;
     else if (key == "--change")
       o.Change = std::atoi(value.c_str());
+    else if (key == "--reuse")
+      o.Reuse = value == "1";
     else
     {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
@@ -738,6 +745,81 @@ int main(int argc, char* argv[])
             std::to_string(rms) + ", max " + std::to_string(MaxDifference(reference, frames[f])));
       }
     }
+  }
+  if (o.Reuse && o.Bad == "none")
+  {
+    // Every process renders each step, as a pipeline or pvbatch would.
+    std::vector<float> last = frames.back();
+    const int other = ranks - 1; // a process other than the root
+    auto step = [&](const std::string& what, bool reused, bool same)
+    {
+      distributed.Progress.emplace_back();
+      distributed.Window->Render();
+      vtkNew<vtkImageData> result;
+      std::vector<float> rgba;
+      if (distributed.Mapper->GetResultImage(result))
+      {
+        auto* values = vtkFloatArray::SafeDownCast(result->GetPointData()->GetArray("RGBA"));
+        rgba.assign(values->GetPointer(0), values->GetPointer(0) + 4 * values->GetNumberOfTuples());
+      }
+      check(distributed.Mapper->GetLastImageReused() == reused &&
+          distributed.Mapper->GetDistributedFrame()->GetLastSummary().ImageReused == reused,
+        what + (reused ? ": the last image is reused" : ": the frame is cast again"));
+      if (rank == 0)
+      {
+        // A frame cast again from unchanged data gives the same image to
+        // the bit (the same rays and packages in the same order).
+        const double d = MaxDifference(rgba, last);
+        check(same ? d == 0.0 : (d > 0.01 && d != INFINITY),
+          what + (same ? ": the same image" : ": a new image") + " (largest change " +
+            std::to_string(d) + ")");
+      }
+      last = rgba;
+    };
+    step("an unchanged frame", true, true);
+    step("an unchanged frame again", true, true);
+    // A process's own camera does not count: every process casts the
+    // root's. But a process's opaque geometry is drawn in its own view, so
+    // it stops no ray while that is not the root's.
+    const bool ownGeometry = o.Geometry == other || o.Geometry == -2;
+    if (rank != 0)
+    {
+      distributed.Renderer->GetActiveCamera()->Azimuth(5.0);
+    }
+    step("a camera moved on a process other than the root", !ownGeometry, !ownGeometry);
+    if (rank != 0)
+    {
+      distributed.Renderer->GetActiveCamera()->Azimuth(-5.0);
+    }
+    step("that camera back", !ownGeometry, !ownGeometry);
+    if (rank == other)
+    {
+      if (o.Input == "pieces")
+      {
+        wavelet->Modified(); // the piece is made again, with the same values
+      }
+      else
+      {
+        mine->GetPartition(0)->GetPointData()->GetScalars()->Modified();
+      }
+    }
+    step("data modified on process " + std::to_string(other) + " alone", false, true);
+    step("unchanged after the data", true, true);
+    if (o.Geometry >= 0)
+    {
+      if (rank == o.Geometry)
+      {
+        distributed.Sphere->AddPosition(0.0, 0.0, 6.0);
+      }
+      step("the opaque geometry moved on process " + std::to_string(o.Geometry) + " alone", false,
+        false);
+    }
+    // Every camera, so that the geometry stays in the root's view.
+    distributed.Renderer->GetActiveCamera()->Azimuth(5.0);
+    step("the cameras moved", false, false);
+    distributed.Volume->GetProperty()->SetScalarOpacityUnitDistance(1.0);
+    step("a new opacity unit distance", false, false);
+    step("unchanged at the end", true, true);
   }
   int total = 0;
   controller->AllReduce(&failures, &total, 1, vtkCommunicator::SUM_OP);
