@@ -277,6 +277,9 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   {
     vtkMultiProcessController* Controller = nullptr;
     double Bounds[6] = { 0.0, -1.0, 0.0, -1.0, 0.0, -1.0 };
+    /// A frame of the observed renderer started (OnFrameStart): its first
+    /// GetBounds agrees again.
+    bool Due = false;
   } Agreed;
 
   // The last image.
@@ -334,6 +337,7 @@ struct vtkAdaptivePreintegratedVolumeMapper::Internals
   {
     auto* impl = static_cast<Internals*>(self);
     impl->ImageIsOfLastFrame = false;
+    impl->Agreed.Due = true;
     static_cast<vtkRenderer*>(caller)->GetTiledSize(impl->LastFrameSize, impl->LastFrameSize + 1);
   }
 
@@ -1123,14 +1127,6 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderDistributed(
             this->ArrayId, this->ArrayName, cellFlag);
         });
       impl.RanksOnThisNode = whole.RanksOnThisNode;
-      // Every process is here: the bounds a culler sees are agreed again,
-      // with whatever data changed on one process alone since.
-      if (impl.Controller && impl.Controller->GetNumberOfProcesses() > 1 && !impl.HasGivenBounds)
-      {
-        double local[6];
-        this->LocalBounds(input, local);
-        this->AgreeOnBounds(local);
-      }
       // Holes are legitimate for a volume of scattered blocks, but they are
       // also what a missing piece looks like: said once per input that has
       // them, on process 0.
@@ -1311,15 +1307,20 @@ double* vtkAdaptivePreintegratedVolumeMapper::GetBounds()
   }
   // The processes' blocks differ (and one may hold none), so each
   // process's own bounds would let a culler drop the volume on some
-  // processes and not on others. They agree on the union at points every
-  // process reaches together: the first call (before any frame), and every
-  // distributed frame (AgreeOnBounds). Calls in between communicate
-  // nothing, since a renderer asks a different number of times on each
-  // process (a camera reset on one of them), and data may change on one
-  // process alone: that process adds its new bounds until the next frame.
+  // processes and not on others. They agree on the union at calls every
+  // process makes together: the first one, and the first of every frame of
+  // the renderer the volume was last rendered in (its culler's, made on
+  // every process whether the volume is then drawn or culled; every process
+  // renders the same frames). Calls in between communicate nothing: a
+  // renderer may ask a different number of times on each process (a camera
+  // reset on one of them), and data may change on one process alone, which
+  // then adds its new bounds until the next frame. (Agreeing whenever the
+  // local input's modification time changed hung a process whose source
+  // re-executed alone.)
   Internals::AgreedBounds& agreed = impl.Agreed;
-  if (agreed.Controller != controller)
+  if (agreed.Controller != controller || agreed.Due)
   {
+    agreed.Due = false;
     this->AgreeOnBounds(bounds);
   }
   double local[6];

@@ -296,8 +296,10 @@ public:
   /// it is not drawn. On by default. The depth buffer is read only when the
   /// renderer holds a visible prop with opaque geometry other than volumes,
   /// so a volume alone costs nothing; GetLastIntermixedGeometry says
-  /// whether the last render read it. Single-process frames only for now: a
-  /// distributed frame does not see the geometry (it warns once).
+  /// whether the last render read it. A distributed frame stops every
+  /// process's rays at the nearest geometry of any process whose window and
+  /// camera are the root's (a process whose are not is warned, and its
+  /// geometry ignored).
   vtkSetMacro(IntermixIntersectingGeometry, vtkTypeBool);
   vtkGetMacro(IntermixIntersectingGeometry, vtkTypeBool);
   vtkBooleanMacro(IntermixIntersectingGeometry, vtkTypeBool);
@@ -316,9 +318,10 @@ public:
   /// render), unless SetWholeVolumeBounds gave the bounds.
   ///
   /// With several processes, unless SetWholeVolumeBounds gave them, the
-  /// processes also agree on the bounds: the first call after the input
-  /// changes (another data object, or a new modification time) is a
-  /// collective reduction, and later calls return its result. So every
+  /// processes also agree on the bounds: the first call, and the first of
+  /// every frame of the renderer the volume was last rendered in (its
+  /// culler's), is a collective reduction; the calls in between return its
+  /// result, with this process's own bounds added. So every
   /// process reports the same volume, including one whose blocks are out
   /// of view or that holds none, and a renderer's culler keeps the volume
   /// on every process or on none: a process that skipped the frame would

@@ -754,20 +754,39 @@ void vtkDistributedVolumeFrame::UpdateGhosts()
   {
     values.push_back(b.Scalars->GetVoidPointer(0));
   }
-  std::vector<apv::GhostedBlock> ghosted = layers.Copy(values);
   apv::MPIFrameCommunicator comm(impl.Controller && size > 1 ? impl.Controller.Get() : nullptr);
-  const std::vector<std::vector<std::uint8_t>> incoming = comm.AllToAll(layers.Pack(values, size));
+  // The copies (a block's size each) and the messages are made before the
+  // exchange, which a process that failed to make them must not leave the
+  // others waiting in.
   std::string failure;
+  std::vector<apv::GhostedBlock> ghosted;
+  std::vector<std::vector<std::uint8_t>> outgoing;
   try
   {
-    layers.Unpack(incoming, ghosted);
+    ghosted = layers.Copy(values);
+    outgoing = layers.Pack(values, size);
   }
   catch (const std::exception& e)
   {
     failure = e.what();
   }
+  // Both agreements are reached alike on every process (each is a
+  // reduction), so all make the same collective calls.
+  const bool prepared = comm.AllSucceeded(failure.empty());
+  if (prepared)
+  {
+    const std::vector<std::vector<std::uint8_t>> incoming = comm.AllToAll(outgoing);
+    try
+    {
+      layers.Unpack(incoming, ghosted);
+    }
+    catch (const std::exception& e)
+    {
+      failure = e.what();
+    }
+  }
   // The others go on to the frame's next exchange: they must hear of it.
-  if (!comm.AllSucceeded(failure.empty()))
+  if (!prepared || !comm.AllSucceeded(failure.empty()))
   {
     for (Internals::LocalBlock& b : impl.Blocks)
     {

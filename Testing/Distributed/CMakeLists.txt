@@ -92,6 +92,11 @@ add_test(NAME MPI.ImageReuse.np2.pieces
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --input pieces --reuse 1)
 add_test(NAME MPI.ImageReuse.np2.geometry
   COMMAND ${mpirun} -np 2 $<TARGET_FILE:apvDistributedTest> --geometry 1 --reuse 1)
+# Every process looks beyond the volume (culled on all), then one process
+# alone receives a block in view: the bounds are agreed at the culler's
+# first call of every frame, so no process culls it while another waits.
+add_test(NAME MPI.BlockArrivesInView.np3
+  COMMAND ${mpirun} -np 3 $<TARGET_FILE:apvDistributedTest> --arrives 1)
 # Bad input on one process is an error on every process, and no hang.
 foreach(bad spacing overlap huge grid)
   add_test(NAME MPI.BadInput.${bad}

@@ -7,7 +7,7 @@
 //     [--input blocks|pieces] [--blocks N] [--drop B] [--frames N] [--transparent]
 //     [--bad spacing|overlap|huge|grid|images|none] [--compositing auto|packages|images]
 //     [--view B] [--geometry R] [--shade none|light|gradient-opacity] [--change B]
-//     [--reuse 1]
+//     [--reuse 1] [--arrives 1]
 // Exit status 0 when every check passed on every process.
 #include "vtkAdaptivePreintegratedVolumeMapper.h"
 #include "vtkDistributedVolumeFrame.h"
@@ -74,6 +74,9 @@ struct Options
   // Re-render after the frames: unchanged on every process, the image is
   // reused; a change on any one process casts it again.
   bool Reuse = false;
+  // After the frames, every process looks beyond the volume (culled on all),
+  // then one process alone receives a block there: no process may cull it.
+  bool Arrives = false;
 };
 
 // The whole volume: 49 x 41 x 37 points of a smooth field with structure
@@ -404,6 +407,8 @@ int main(int argc, char* argv[])
       o.Change = std::atoi(value.c_str());
     else if (key == "--reuse")
       o.Reuse = value == "1";
+    else if (key == "--arrives")
+      o.Arrives = value == "1";
     else
     {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
@@ -820,6 +825,47 @@ int main(int argc, char* argv[])
     distributed.Volume->GetProperty()->SetScalarOpacityUnitDistance(1.0);
     step("a new opacity unit distance", false, false);
     step("unchanged at the end", true, true);
+  }
+  if (o.Arrives && o.Bad == "none" && o.Input == "blocks")
+  {
+    // Beyond the volume's +x end: every process culls the volume.
+    const std::array<int, 6> beyond = { 120, 122, 4, 6, 4, 6 };
+    AimAt(distributed.Renderer, beyond, spacing);
+    const int errors = distributed.Errors;
+    distributed.Progress.emplace_back();
+    distributed.Window->Render();
+    vtkNew<vtkImageData> result;
+    check(!distributed.Mapper->GetResultImage(result) ||
+        MaxAlpha(std::vector<float>(
+          static_cast<float*>(result->GetPointData()->GetArray("RGBA")->GetVoidPointer(0)),
+          static_cast<float*>(result->GetPointData()->GetArray("RGBA")->GetVoidPointer(0)) +
+            4 * result->GetNumberOfPoints())) == 0.0,
+      "looking beyond the volume draws nothing");
+    // One process receives a block there, sharing the volume's last point
+    // layer; the others' own bounds stay out of view. Agreed only inside a
+    // drawn frame, the bounds left the others culling the volume while this
+    // process waited for them in the frame.
+    const int receiver = ranks - 1;
+    if (rank == receiver)
+    {
+      const std::array<int, 6> arrived = { Points[0] - 1, 125, 0, 10, 0, 10 };
+      mine->SetPartition(mine->GetNumberOfPartitions(), Block(arrived.data(), spacing));
+    }
+    distributed.Progress.emplace_back();
+    distributed.Window->Render();
+    std::vector<float> rgba;
+    if (distributed.Mapper->GetResultImage(result))
+    {
+      auto* values = vtkFloatArray::SafeDownCast(result->GetPointData()->GetArray("RGBA"));
+      rgba.assign(values->GetPointer(0), values->GetPointer(0) + 4 * values->GetNumberOfTuples());
+    }
+    check(distributed.Errors == errors, "no error when a block arrives on one process");
+    if (rank == 0)
+    {
+      check(MaxAlpha(rgba) > 0.0,
+        "the block that arrived on process " + std::to_string(receiver) +
+          " alone is drawn (largest opacity " + std::to_string(MaxAlpha(rgba)) + ")");
+    }
   }
   int total = 0;
   controller->AllReduce(&failures, &total, 1, vtkCommunicator::SUM_OP);
