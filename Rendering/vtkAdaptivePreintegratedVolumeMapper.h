@@ -401,7 +401,10 @@ public:
   /// draws the last image again (a window redrawn, another prop of the view
   /// changed). GetLastImageReused says whether the last render did so, and
   /// the counters above (samples, cells, patches) then still describe the
-  /// image shown. Distributed frames always render.
+  /// image shown. A distributed frame does the same when, on every
+  /// process, the root's camera and lights, the geometry's stops, the
+  /// process's blocks and this mapper's input, property and options equal
+  /// the last frame's (one reduction of a flag decides it on all of them).
   vtkGetMacro(LastImageReused, bool);
   vtkGetMacro(NumberOfReusedImages, int);
   ///@}
