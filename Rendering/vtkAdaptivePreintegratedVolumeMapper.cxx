@@ -3,6 +3,7 @@
 #include "CameraRays.h"
 #include "Defaults.h"
 #include "DistributedFrame.h"
+#include "ImageCaster.h"
 #include "OpenEXRImageWriter.h"
 #include "PatchGrid.h"
 #include "PreintegrationTable.h"
@@ -35,7 +36,6 @@
 #include "vtkRectilinearGrid.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
-#include "vtkSMPThreadLocal.h"
 #include "vtkSMPTools.h"
 #include "vtkSmartPointer.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
@@ -951,8 +951,6 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
   // clipped away as soon as the centre is behind the eye).
   impl.DrawDepth =
     footprint.AllInFront ? std::min(1.0, std::max(1e-6, 0.5 * (footprint.NearestZ + 1.0))) : 1e-6;
-  const int x0 = footprint.Pixels.X0, y0 = footprint.Pixels.Y0;
-  const int x1 = footprint.Pixels.X1, y1 = footprint.Pixels.Y1;
   if (footprint.Pixels.Empty())
   {
     this->StartImage(width, height);
@@ -1000,91 +998,25 @@ void vtkAdaptivePreintegratedVolumeMapper::RenderImage(
     ? apv::Compositor(impl.Table, frame.Compositing)
     : apv::Compositor(impl.TransferFunction, frame.Compositing);
 
-  const int tilesX = (x1 - x0 + TileSize - 1) / TileSize;
-  const int tilesY = (y1 - y0 + TileSize - 1) / TileSize;
   const std::array<std::ptrdiff_t, 3> strides = { 1, dims[0],
     static_cast<std::ptrdiff_t>(dims[0]) * dims[1] };
   const std::array<int, 3> cells = { dims[0] - 1, dims[1] - 1, dims[2] - 1 };
+  const apv::ImageBuffers buffers{ width, impl.RGBA.data(), impl.Depth.data(),
+    impl.SampleCount.data() };
 
   auto renderTiles = [&](auto* values)
   {
     using T = std::remove_const_t<std::remove_pointer_t<decltype(values)>>;
     const apv::VolumeScene<T> scene{ apv::PatchView<T>{ values, strides, cells },
       impl.Patches.get(), &compositor, settings, &shading };
-    vtkSMPThreadLocal<std::shared_ptr<apv::RayCaster<T>>> casters;
-    vtkSMPThreadLocal<vtkIdType> samples(0);
-    vtkSMPThreadLocal<vtkIdType> gradients(0);
-    // Large images are cast in a few batches of tiles, with a progress
-    // event between batches (ParaView's progress bar); an image of up to a
-    // megapixel is one batch, so its threads never wait at a batch's end.
-    const vtkIdType tiles = static_cast<vtkIdType>(tilesX) * tilesY;
-    const vtkIdType covered = static_cast<vtkIdType>(x1 - x0) * (y1 - y0);
-    const vtkIdType batches = std::max<vtkIdType>(1, std::min<vtkIdType>(16, covered >> 20));
-    const auto castTiles = [&](vtkIdType first, vtkIdType last)
-    {
-      std::shared_ptr<apv::RayCaster<T>>& caster = casters.Local();
-      if (!caster)
-      {
-        caster = std::make_shared<apv::RayCaster<T>>(scene);
-      }
-      vtkIdType& count = samples.Local();
-      vtkIdType& gradientCount = gradients.Local();
-      for (vtkIdType tile = first; tile < last; ++tile)
-      {
-        const int tx = x0 + static_cast<int>(tile % tilesX) * TileSize;
-        const int ty = y0 + static_cast<int>(tile / tilesX) * TileSize;
-        for (int y = ty; y < std::min(ty + TileSize, y1); ++y)
-        {
-          for (int x = tx; x < std::min(tx + TileSize, x1); ++x)
-          {
-            apv::IndexRay ray;
-            double length;
-            if (!rays.Ray(x, y, ray, length))
-            {
-              continue;
-            }
-            if (!stopDepth.empty())
-            {
-              length = std::min(length,
-                rays.StopDistance(
-                  x, y, stopDepth[static_cast<std::size_t>(y - y0) * (x1 - x0) + (x - x0)]));
-            }
-            const apv::RayResult result = caster->Trace(ray, 0.0, length);
-            const std::size_t pixel = static_cast<std::size_t>(y) * width + x;
-            std::copy(result.RGBA.begin(), result.RGBA.end(), impl.RGBA.begin() + 4 * pixel);
-            impl.Depth[pixel] = static_cast<float>(result.FirstHitDepth);
-            impl.SampleCount[pixel] = result.Samples;
-            count += result.Samples;
-            gradientCount += result.GradientEvaluations;
-          }
-        }
-      }
-    };
-    for (vtkIdType batch = 0; batch < batches; ++batch)
-    {
-      vtkSMPTools::For(tiles * batch / batches, tiles * (batch + 1) / batches, 1, castTiles);
-      this->ReportRaysProgress(static_cast<double>(batch + 1) / static_cast<double>(batches + 1));
-    }
-    for (vtkIdType c : samples)
-    {
-      this->LastNumberOfSamples += c;
-    }
-    for (vtkIdType c : gradients)
-    {
-      this->LastNumberOfGradientEvaluations += c;
-    }
-    for (const std::shared_ptr<apv::RayCaster<T>>& caster : casters)
-    {
-      if (caster)
-      {
-        this->LastNumberOfCellVisits += static_cast<vtkIdType>(caster->GetCounters().Cells);
-        this->LastNumberOfPatchVisits += static_cast<vtkIdType>(caster->GetCounters().Patches);
-        this->LastNumberOfLinearPatchVisits +=
-          static_cast<vtkIdType>(caster->GetCounters().LinearPatches);
-        this->LastNumberOfSteppedPatchVisits +=
-          static_cast<vtkIdType>(caster->GetCounters().SteppedPatches);
-      }
-    }
+    const apv::ImageCounters counters = apv::CastImage(scene, rays, footprint.Pixels, stopDepth,
+      TileSize, SMPFor, buffers, [this](double done) { this->ReportRaysProgress(done); });
+    this->LastNumberOfSamples += static_cast<vtkIdType>(counters.Samples);
+    this->LastNumberOfGradientEvaluations += static_cast<vtkIdType>(counters.GradientEvaluations);
+    this->LastNumberOfCellVisits += static_cast<vtkIdType>(counters.Sampler.Cells);
+    this->LastNumberOfPatchVisits += static_cast<vtkIdType>(counters.Sampler.Patches);
+    this->LastNumberOfLinearPatchVisits += static_cast<vtkIdType>(counters.Sampler.LinearPatches);
+    this->LastNumberOfSteppedPatchVisits += static_cast<vtkIdType>(counters.Sampler.SteppedPatches);
   };
 
   auto dispatch = [&]()

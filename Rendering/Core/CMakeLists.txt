@@ -10,6 +10,7 @@ add_library(apv_rendering_core STATIC
   PreintegrationKernelBaseline.cxx
   Compositor.cxx
   RayCaster.cxx
+  ImageCaster.cxx
   Shading.cxx
   DistributedFrame.cxx
   GhostLayers.cxx

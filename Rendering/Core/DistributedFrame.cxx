@@ -130,15 +130,6 @@ double Seconds(std::chrono::steady_clock::time_point from)
 } // namespace
 
 //------------------------------------------------------------------------------
-void SerialFor(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body)
-{
-  if (count > 0)
-  {
-    body(0, count);
-  }
-}
-
-//------------------------------------------------------------------------------
 void FrameImage::Reset(int width, int height)
 {
   this->Width = std::max(0, width);

@@ -32,6 +32,7 @@
 
 #include "CameraRays.h"
 #include "Compositor.h"
+#include "ParallelFor.h"
 #include "PatchGrid.h"
 #include "PatchSampler.h"
 #include "Sample.h"
@@ -118,14 +119,6 @@ public:
   /// failed says so here, instead of leaving the others waiting.
   virtual bool AllSucceeded(bool succeeded) = 0;
 };
-
-/// Runs body(first, last) over sub-ranges of [0, count), in parallel or
-/// not; every index exactly once.
-using ParallelFor =
-  std::function<void(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body)>;
-
-/// The same loop, on the calling thread.
-void SerialFor(std::size_t count, const std::function<void(std::size_t, std::size_t)>& body);
 
 /// A frame's image: premultiplied RGBA, first-hit depth (+inf where none)
 /// and samples per pixel, rows bottom to top.

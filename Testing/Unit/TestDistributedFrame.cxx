@@ -1,6 +1,7 @@
 // A distributed frame, with its ranks simulated in one process: the
 // messages of each phase are handed from rank to rank by the test.
 #include "DistributedFrame.h"
+#include "ImageCaster.h"
 #include "ImageCompositing.h"
 #include "RayCaster.h"
 
@@ -14,6 +15,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace
@@ -693,6 +695,141 @@ TEST(DistributedFrame, RaysStopWhereTheStopsSay)
   catch (const std::invalid_argument& e)
   {
     EXPECT_NE(std::string(e.what()).find("ray stops for"), std::string::npos) << e.what();
+  }
+}
+
+// The single-process frame (CastImage): every pixel of its area cast once,
+// as one RayCaster casts it alone, however the tiles are split over
+// threads; the pixels outside the area untouched; the depth buffer's
+// surfaces stop the rays.
+TEST(ImageCaster, CastsEveryPixelOfItsAreaAsOneRayCasterDoes)
+{
+  for (apv::SamplingMethod method : { apv::SamplingMethod::Adaptive, apv::SamplingMethod::Uniform })
+  {
+    const Scene setup(method, apv::defaults::TerminationOpacity);
+    apv::PatchGrid patches(setup.Whole.Cells(), 8);
+    patches.ComputeStatistics(setup.Whole.View());
+    patches.ComputeVisibility(
+      [&setup](double lo, double hi) { return setup.TF.RangeHasOpacity(lo, hi); });
+    const apv::VolumeScene<float> scene{ setup.Whole.View(), &patches, setup.Composite.get(),
+      setup.Settings };
+    const int width = 96, height = 80;
+    const apv::CameraRays rays = Oblique(setup.Whole.Cells(), width, height);
+    const apv::PixelRect area{ 5, 3, 91, 77 }; // not whole tiles of 8
+
+    // A surface halfway along the rays of the area's left half: the window
+    // depth whose stop distance is half the ray's length, by bisection.
+    std::vector<float> depth;
+    for (int y = area.Y0; y < area.Y1; ++y)
+    {
+      for (int x = area.X0; x < area.X1; ++x)
+      {
+        apv::IndexRay ray;
+        double length = 0.0;
+        float d = 1.0f;
+        if (x < width / 2 && rays.Ray(x, y, ray, length))
+        {
+          float lo = 0.0f, hi = 1.0f;
+          for (int i = 0; i < 40; ++i)
+          {
+            const float mid = 0.5f * (lo + hi);
+            (rays.StopDistance(x, y, mid) < 0.5 * length ? lo : hi) = mid;
+          }
+          d = hi;
+        }
+        depth.push_back(d);
+      }
+    }
+
+    // What CastImage must write, and what it must leave.
+    const float untouched = 7.0f;
+    std::vector<float> rgba(4 * width * height, untouched), depths(width * height, untouched);
+    std::vector<std::uint32_t> counts(width * height, 12345);
+    std::vector<float> expectRGBA = rgba, expectDepth = depths;
+    std::vector<std::uint32_t> expectCount = counts;
+    std::uint64_t expectSamples = 0;
+    apv::RayCaster<float> alone(scene);
+    bool stopped = false;
+    for (int y = area.Y0; y < area.Y1; ++y)
+    {
+      for (int x = area.X0; x < area.X1; ++x)
+      {
+        apv::IndexRay ray;
+        double length;
+        if (!rays.Ray(x, y, ray, length))
+        {
+          continue;
+        }
+        const float d =
+          depth[std::size_t(y - area.Y0) * std::size_t(area.X1 - area.X0) + (x - area.X0)];
+        const double stop = rays.StopDistance(x, y, d);
+        stopped |= stop < length;
+        const apv::RayResult r = alone.Trace(ray, 0.0, std::min(length, stop));
+        const std::size_t p = std::size_t(y) * width + x;
+        std::copy(r.RGBA.begin(), r.RGBA.end(), expectRGBA.begin() + 4 * p);
+        expectDepth[p] = float(r.FirstHitDepth);
+        expectCount[p] = r.Samples;
+        expectSamples += r.Samples;
+      }
+    }
+    ASSERT_TRUE(stopped) << "the surface must stop some rays";
+
+    // The tiles in uneven sub-ranges (1, 2, 3, ... tiles), each on its own
+    // thread, started last first.
+    std::size_t subRanges = 0;
+    const apv::ParallelFor uneven =
+      [&subRanges](std::size_t count, const std::function<void(std::size_t, std::size_t)>& body)
+    {
+      std::vector<std::pair<std::size_t, std::size_t>> ranges;
+      for (std::size_t first = 0, size = 1; first < count; first += size, ++size)
+      {
+        ranges.emplace_back(first, std::min(count, first + size));
+      }
+      std::vector<std::thread> threads;
+      for (auto r = ranges.rbegin(); r != ranges.rend(); ++r)
+      {
+        threads.emplace_back([&body, r]() { body(r->first, r->second); });
+      }
+      for (std::thread& t : threads)
+      {
+        t.join();
+      }
+      subRanges += ranges.size();
+    };
+    std::vector<double> progress;
+    const apv::ImageCounters counters = apv::CastImage(scene, rays, area, depth, 8, uneven,
+      apv::ImageBuffers{ width, rgba.data(), depths.data(), counts.data() },
+      [&progress](double done) { progress.push_back(done); });
+    EXPECT_GT(subRanges, 5u);
+    for (std::size_t i = 0; i < rgba.size(); ++i)
+    {
+      ASSERT_EQ(rgba[i], expectRGBA[i]) << "RGBA value " << i;
+    }
+    for (std::size_t p = 0; p < depths.size(); ++p)
+    {
+      ASSERT_EQ(depths[p], expectDepth[p]) << "depth of pixel " << p;
+      ASSERT_EQ(counts[p], expectCount[p]) << "samples of pixel " << p;
+    }
+    EXPECT_EQ(counters.Samples, expectSamples);
+    EXPECT_GT(counters.Sampler.Patches, 0u);
+    // Under a megapixel: one batch, and the last share left to the caller.
+    EXPECT_EQ(progress, std::vector<double>{ 0.5 });
+
+    // Serially, and without a depth buffer: the same as the free rays.
+    std::vector<float> serial(4 * width * height, 0.0f), serialDepth(width * height, 0.0f);
+    std::vector<std::uint32_t> serialCount(width * height, 0);
+    apv::CastImage(scene, rays, area, {}, 16, apv::SerialFor,
+      apv::ImageBuffers{ width, serial.data(), serialDepth.data(), serialCount.data() });
+    apv::IndexRay ray;
+    double length;
+    const int x = width / 4, y = height / 2;
+    ASSERT_TRUE(rays.Ray(x, y, ray, length));
+    const apv::RayResult free = alone.Trace(ray, 0.0, length);
+    const std::size_t p = std::size_t(y) * width + x;
+    for (int c = 0; c < 4; ++c)
+    {
+      EXPECT_EQ(serial[4 * p + c], free.RGBA[c]);
+    }
   }
 }
 
