@@ -27,6 +27,7 @@ project_packages=(
   clang-format                              # the formatting test
   clang-14 libclang-rt-14-dev libomp-14-dev # the fuzzers (scripts/fuzz.sh): clang, libFuzzer, OpenMP for zfp's CMake config
   python3-numpy python3-matplotlib          # benchmark plots (Testing/Bench/bench_frame_time.py)
+  valgrind                                  # instruction, branch and cache counts of a frame (scripts/count-frame-instructions.sh)
 )
 
 # Needed only because ParaView's/VTK's CMake configuration insists, not by
